@@ -20,10 +20,10 @@ def test_there_are_examples():
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(path, tmp_path):
     scene = load_scene(path)
+    assert Simulation(scene, base_dir=path.parent).warnings == []
     fps = scene.simulation.fps
     short = scene.simulation.model_copy(update={"duration": 2.0 / fps})
-    sim = Simulation(scene.model_copy(update={"simulation": short}))
-    assert sim.warnings == []
+    sim = Simulation(scene.model_copy(update={"simulation": short}), base_dir=path.parent)
     summary = sim.run(tmp_path / "run")
     assert summary.status == "finished" and summary.escaped == 0
     assert len(open_cache(tmp_path / "run")) == 3

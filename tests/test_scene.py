@@ -108,17 +108,17 @@ def full_scene() -> Scene:
 # Default scene and round trips
 
 
-def test_default_scene_is_the_dam_break():
+def test_default_scene_is_a_double_espresso():
     scene = default_scene()
     assert scene.simulation.solver == "dfsph"
-    assert scene.simulation.particle_spacing == 0.005
-    assert scene.simulation.duration == 1.0
-    assert scene.simulation.fps == 30
-    assert scene.liquid.preset == "water"
-    assert scene.tank == TankSettings(min=(0.0, 0.0, 0.0), max=(0.4, 0.3, 0.1), open_top=True)
-    assert scene.spawn == (SpawnBlock(shape="box", center=(0.05, 0.1, 0.05), size=(0.1, 0.2, 0.1)),)
+    assert scene.liquid.preset == "espresso"
+    assert scene.machine.model == "espresso" and scene.cup.model == "espresso-cup"
+    assert scene.cup.position is None  # on the machine's tray
+    assert scene.tank is None and scene.spawn == ()
+    (pour,) = scene.pour
+    assert pour.spout is None and pour.flow_rate == pytest.approx(2e-6)  # 2 x 1 ml/s
+    assert 2.0 <= pour.stop <= scene.simulation.duration <= 6.0
     assert scene.output.dir == "out/default"
-    assert scene.simulation.support_radius == pytest.approx(0.01)
 
 
 def test_default_scene_round_trips():
@@ -143,12 +143,14 @@ def test_save_scene_replaces_an_existing_file(tmp_path):
     assert load_scene(path) == default_scene()
 
 
-def test_toml_output_omits_unset_values_and_uses_spawn_blocks():
+def test_toml_output_omits_unset_values_and_uses_table_arrays():
     text = scene_to_toml(default_scene())
     assert "smoothing_length" not in text
     assert "stiffness" not in text
-    assert "[[spawn]]" in text
+    assert "[[pour]]" in text and "[cup]" in text and "[machine]" in text
     assert "gravity = [0.0, -9.81, 0.0]" in text
+    spawned = scene_to_toml(loads_scene("[[spawn]]\ncenter = [0, 0.1, 0]\nsize = [0.1, 0.1, 0.1]"))
+    assert "[[spawn]]" in spawned
 
 
 def test_a_scene_without_tank_or_spawn_round_trips():

@@ -43,7 +43,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         _error(str(exc))
         return EXIT_BAD_INPUT
     try:
-        sim = Simulation(scene)
+        # Model files in a scene are found relative to the scene file.
+        sim = Simulation(scene, base_dir=Path(args.scene).parent if args.scene else None)
     except SimulationError as exc:
         _error(f"{args.scene or 'default scene'}: {exc}")
         return EXIT_BAD_INPUT
@@ -143,11 +144,18 @@ def _print_summary(s, out: Path) -> None:
             f"iterations    pressure {s.mean_pressure_iterations:.1f}, "
             f"divergence {s.mean_divergence_iterations:.1f} per step"
         )
-    lines.append(f"escaped       {s.escaped} particles; safety-net corrections {s.wall_hits}")
+    if s.emitted:
+        lines.append(f"poured        {s.emitted:,} particles, {s.emitted_volume * 1e6:.2f} ml")
+    lines.append(
+        f"escaped       {s.escaped} particles; inside a solid at the end {s.inside_solid}; "
+        f"safety-net corrections {s.wall_hits}"
+    )
     print("\n".join(lines))
 
 
 def cmd_presets(args: argparse.Namespace) -> int:
+    from .geometry.cups import CUP_NAMES, builtin_cup
+    from .geometry.machines import MACHINE_NAMES, builtin_machine
     from .scene import LIQUID_PRESETS, ROASTS
 
     print(f"{'liquid':14} {'density':>10} {'viscosity':>11} {'surf. tension':>13}  colour")
@@ -162,6 +170,16 @@ def cmd_presets(args: argparse.Namespace) -> int:
     print("\nroast          colour (linear RGB)")
     for name, color in ROASTS.items():
         print(f"{name:14} ({', '.join(f'{c:.3f}' for c in color)})")
+    print(f"\n{'cup':14} {'capacity':>10}  description")
+    print(f"{'':14} {'ml':>10}")
+    for name in CUP_NAMES:
+        cup = builtin_cup(name)
+        print(f"{name:14} {cup.capacity_ml:10.0f}  {cup.description}")
+    print(f"\n{'machine':14} {'spouts':>10}  description")
+    for name in MACHINE_NAMES:
+        m = builtin_machine(name)
+        print(f"{name:14} {len(m.nozzles):10d}  {m.description}")
+    print(f"{'none':14} {0:10d}  no machine (give each [[pour]] a position)")
     return 0
 
 
@@ -188,7 +206,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
-    presets = sub.add_parser("presets", help="list liquid presets and roast colours")
+    presets = sub.add_parser(
+        "presets", help="list liquid presets, roast colours, cups and machines"
+    )
     presets.set_defaults(func=cmd_presets)
     schema = sub.add_parser("schema", help="print the JSON schema of scene files")
     schema.set_defaults(func=cmd_schema)

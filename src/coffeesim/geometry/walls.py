@@ -1,5 +1,5 @@
-"""The tank and the table as walls: surface samples for the SPH sums and solid boxes for the
-safety net.
+"""Walls: the tank, the table and meshes (cups, machines, user models), as surface samples for
+the SPH sums and solids for the safety net (boxes, or a signed-distance grid for a mesh).
 
 A ``Wall`` has boundary-particle samples placed ``offset`` behind each face that liquid can
 touch (see ``coffeesim.sph.boundary_akinci2012.wall_offset``) and the axis-aligned solid
@@ -13,12 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sampling import rectangle_grid, unique_points
+from .sampling import collider_samples, rectangle_grid, unique_points
+from .sdf import SignedDistanceGrid
 
 
 @dataclass(frozen=True)
 class Wall:
-    """One wall object: samples [m] (k, 3), solid boxes lo/hi [m] (b, 3), and its materials."""
+    """One wall object: samples [m] (k, 3), solid boxes lo/hi [m] (b, 3) and/or a signed-distance
+    grid of its solid, and its materials."""
 
     name: str
     samples: np.ndarray
@@ -26,6 +28,7 @@ class Wall:
     solid_hi: np.ndarray
     restitution: float
     friction: float
+    sdf: SignedDistanceGrid | None = None
 
 
 def wall_thickness(spacing: float, offset: float) -> float:
@@ -99,3 +102,42 @@ def table_wall(size, spacing: float, offset: float, restitution, friction, exclu
     lo = np.array([[-half[0], -t, -half[2]]])
     hi = np.array([[half[0], 0.0, half[2]]])
     return Wall("table", samples, lo, hi, restitution, friction)
+
+
+SDF_CELLS_PER_SPACING = 2
+"""Grid nodes per particle spacing of a mesh's signed-distance grid: the trilinear lookup is
+exact on flat walls and within a fraction of a spacing at the rim of a cup."""
+
+
+def mesh_wall(name, mesh, closed: bool, spacing: float, offset: float, restitution, friction,
+              bounds=None) -> Wall:  # fmt: skip
+    """A mesh (a trimesh.Trimesh [m]) as a wall: Akinci samples ``offset`` inside its solid and
+    a signed-distance grid for the safety net.
+
+    An open or thin shell (closed False) is given the thickness of one spacing, sampled on
+    both sides. bounds: optional (lo, hi) box [m] outside which the mesh is no wall (the part
+    of a machine liquid cannot reach).
+    """
+    shell = 0.0 if closed else spacing
+    faces = np.asarray(mesh.faces)
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    band = offset + 3.0 * spacing
+    if bounds is not None:
+        lo = np.maximum(np.asarray(bounds[0], dtype=np.float64), mesh.bounds[0] - band)
+        hi = np.minimum(np.asarray(bounds[1], dtype=np.float64), mesh.bounds[1] + band)
+        if np.any(hi <= lo):
+            return Wall(name, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)),
+                        restitution, friction)  # fmt: skip
+        bounds = (lo, hi)
+    samples = collider_samples(
+        vertices, faces, spacing, offset, closed, shell_thickness=shell, bounds=bounds
+    )
+    cell = spacing / SDF_CELLS_PER_SPACING
+    try:
+        sdf = SignedDistanceGrid.from_mesh(vertices, faces, cell, band, closed, shell, bounds)
+    except ValueError:
+        # Too many nodes at that resolution (a big user model): one node per spacing still
+        # keeps flat walls exact.
+        sdf = SignedDistanceGrid.from_mesh(vertices, faces, spacing, band, closed, shell, bounds)
+    empty = np.zeros((0, 3))
+    return Wall(name, samples, empty, empty, restitution, friction, sdf)

@@ -31,9 +31,13 @@ from coffeesim.scene.presets import LIQUID_PRESETS, ROASTS, preset_names
 
 __all__ = [
     "FIELD_ERROR",
+    "AssetSettings",
+    "CupSettings",
     "Liquid",
     "LiquidSettings",
+    "MachineSettings",
     "OutputSettings",
+    "PourSettings",
     "RoastName",
     "Scene",
     "SimulationSettings",
@@ -359,6 +363,128 @@ class SpawnBlock(_Model):
         return self
 
 
+class _PlacedModel(_Model):
+    """What a cup and a machine share: a model, where it stands, and its wall material."""
+
+    position: Vec3 | None = Field(
+        None, description="Where the model's origin goes, in m (see the table's default)."
+    )
+    rotation: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description="Rotation about x, then y, then z, in degrees (applied after scale).",
+    )
+    scale: Annotated[Number, Field(gt=0.0, le=1000.0)] = Field(
+        1.0, description="Uniform scale of the model (dimensionless; 0.001 for a file in mm)."
+    )
+    restitution: Fraction = Field(
+        0.1, description="Fraction of the normal speed kept on a hit (dimensionless, 0 to 1)."
+    )
+    friction: Number = Field(
+        1.0,
+        ge=0.0,
+        le=10.0,
+        description="Friction as a multiple of the liquid's viscosity "
+        "(dimensionless; 0 = free slip).",
+    )
+
+    @field_validator("model", check_fields=False)
+    @classmethod
+    def _model_given(cls, value: str) -> str:
+        if not value.strip():
+            raise PydanticCustomError("blank_model", "must not be empty")
+        return value
+
+
+class CupSettings(_PlacedModel):
+    """[cup]: the cup the liquid goes into."""
+
+    model: Text = Field(
+        "espresso-cup",
+        description='A built-in cup ("espresso-cup", "cup", "mug", "glass"), "none", or a mesh '
+        "file (OBJ, STL, PLY, GLB) by path or by name in the [assets] folder. The model's "
+        "origin is the centre of its base.",
+    )
+    fill: Fraction = Field(
+        0.0,
+        description="Fraction of the cup's capacity filled with the liquid, at rest, at t = 0 "
+        "(dimensionless, 0 to 1).",
+    )
+
+
+class MachineSettings(_PlacedModel):
+    """[machine]: the coffee machine the pours come from."""
+
+    model: Text = Field(
+        "espresso",
+        description='A built-in machine ("espresso", "drip"), "none", or a mesh file (OBJ, STL, '
+        "PLY, GLB) by path or by name in the [assets] folder (a user model has no spouts: "
+        "give each [[pour]] its position, direction and diameter).",
+    )
+
+
+class PourSettings(_Model):
+    """[[pour]]: a stream of liquid from a nozzle at a set flow rate."""
+
+    spout: Annotated[Integer, Field(ge=1)] | None = Field(
+        None,
+        description="Which spout of the machine, counting from 1; unset: all of them, sharing "
+        "the flow rate. Not used when position is given.",
+    )
+    position: Vec3 | None = Field(
+        None, description="Centre of the nozzle opening, in m; unset: the machine's spout."
+    )
+    direction: Vec3 | None = Field(
+        None,
+        description="Direction of the stream (normalised by coffeesim); with position only, "
+        "unset: straight down.",
+    )
+    diameter: Positive | None = Field(
+        None, description="Nozzle diameter, in m; required with position (unset: the spout's)."
+    )
+    flow_rate: Annotated[Number, Field(gt=0.0, le=1e-3)] = Field(
+        2.0e-6,
+        description="Volume flow of the whole pour, in m³/s (2e-6 = 2 ml/s; at most 1 l/s).",
+    )
+    start: Annotated[Number, Field(ge=0.0)] = Field(
+        0.0, description="When the pour starts, in s of simulated time."
+    )
+    stop: Positive | None = Field(
+        None, description="When it stops, in s; unset: at the end of the run."
+    )
+
+    @model_validator(mode="after")
+    def _check_pour(self) -> PourSettings:
+        if self.stop is not None and not self.stop > self.start:
+            raise _field_error(
+                "stop", f"must be later than start ({self.start!r}) (got {self.stop!r})"
+            )
+        if self.position is not None:
+            if self.diameter is None:
+                raise _field_error("diameter", "required when position is given")
+            if self.spout is not None:
+                raise _field_error(
+                    "spout", "not allowed with position (the pour comes from position)"
+                )
+        elif self.direction is not None or self.diameter is not None:
+            key = "direction" if self.direction is not None else "diameter"
+            raise _field_error(
+                key, "needs position as well (unset: the machine's spout gives all three)"
+            )
+        if self.direction is not None and sum(c * c for c in self.direction) < 1e-12:
+            raise _field_error("direction", "must not be the zero vector")
+        return self
+
+
+class AssetSettings(_Model):
+    """[assets]: where mesh files named in [cup] and [machine] are looked for."""
+
+    dir: Text = Field(
+        "models",
+        description="Folder, relative to the scene file, searched for a model given by name "
+        '(e.g. model = "my-cup" finds models/my-cup.obj, .stl, .ply or .glb).',
+    )
+
+
 def is_contained_path(value: str) -> bool:
     """True for a relative path that stays below the current folder (no root, drive, home or
     '..'): the only output folders a scene file may name by itself."""
@@ -405,6 +531,16 @@ class Scene(_Model):
     )
     spawn: tuple[SpawnBlock, ...] = Field(
         (), description="Liquid present at t = 0 ([[spawn]] blocks, any number)."
+    )
+    cup: CupSettings | None = Field(
+        None, description="The cup; unset: none (a scene file's [cup] table adds one)."
+    )
+    machine: MachineSettings | None = Field(None, description="The coffee machine; unset: none.")
+    pour: tuple[PourSettings, ...] = Field(
+        (), description="Streams poured during the run ([[pour]] blocks, any number)."
+    )
+    assets: AssetSettings = Field(
+        default_factory=AssetSettings, description="Where model files are found by name."
     )
     output: OutputSettings = Field(
         default_factory=OutputSettings, description="Where the frames go."

@@ -15,7 +15,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -24,20 +24,23 @@ from ..geometry.sampling import (
     SamplingError,
     block_volume,
     box_lattice,
+    cavity_lattice,
     cylinder_lattice,
     random_in_block,
 )
-from ..geometry.walls import Wall, table_wall, tank_wall, wall_thickness
+from ..geometry.walls import Wall, mesh_wall, table_wall, tank_wall, wall_thickness
 from ..scene import Scene, scene_to_toml
 from ..scene.model import is_contained_path
 from ..sph.boundary_akinci2012 import BoundaryParticles, wall_offset
 from ..sph.classic import Classic
 from ..sph.dfsph import DFSPH
+from ..sph.emitter import Emitter
 from ..sph.neighbours import zorder_permutation
 from ..sph.solver import FluidParameters, SafetyNet, Solver, StepInfo
 from ..sph.state import ParticleState
 from ..sph.wcsph import WCSPH
 from .cache import FrameWriter, OutputError, open_cache
+from .world import World, WorldError, build_world
 
 SOLVERS: dict[str, type[Solver]] = {"dfsph": DFSPH, "wcsph": WCSPH, "classic": Classic}
 
@@ -51,6 +54,11 @@ SAFETY_MARGIN = 0.1
 """Closest a particle centre may come to a wall surface, in spacings. The wall pressure
 keeps the liquid about 0.3-0.5 spacings away (less where it presses hardest), so the safety
 net only catches what the pressure did not stop."""
+
+OBJECT_REACH = 0.05
+"""How far [m] around the cup, the nozzles and the liquid blocks a machine's surface is made a
+wall: liquid never gets farther, and a whole machine at a few millimetres would be hundreds
+of thousands of wall particles."""
 
 ESCAPE_DISTANCE = 1.0
 """Particles farther than this [m] outside the box around all walls and liquid are removed
@@ -160,6 +168,9 @@ class RunSummary:
     mean_time_step: float = 0.0  # s
     time_step_limits: dict = field(default_factory=dict)  # limit name -> steps it was active
     escaped: int = 0  # particles removed for leaving the scene
+    inside_solid: int = 0  # particles whose centre ended inside a wall, cup or machine
+    emitted: int = 0  # particles the pours added
+    emitted_volume: float = 0.0  # m^3 the pours added
     wall_hits: int = 0  # safety-net corrections
     resumed_from_frame: int = 0  # 0: a run from the start; k: continued after frame k - 1
 
@@ -190,12 +201,19 @@ def _available_memory() -> int:
 class Simulation:
     """A scene made ready to step (see the module docstring)."""
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, base_dir: str | Path | None = None):
+        """base_dir: the folder model paths in the scene are relative to (the scene file's
+        folder; default: the current folder)."""
         self.scene = scene
         sim = scene.simulation
         self.liquid = scene.liquid.resolve()
         self.spacing = sim.particle_spacing
         self.h = sim.support_radius
+        try:
+            self.world: World = build_world(scene, base_dir)
+        except WorldError as exc:
+            raise SimulationError(str(exc)) from None
+        self.emitters = self._emitters()
         self._check_size()
 
         self.expected_speed = self._expected_speed()
@@ -237,6 +255,7 @@ class Simulation:
             np.concatenate([w.solid_hi for w in solids]),
             np.concatenate([np.full(len(w.solid_lo), w.restitution) for w in solids]),
             SAFETY_MARGIN * self.spacing,
+            sdfs=[(w.sdf, w.restitution) for w in self.walls if w.sdf is not None],
         )
         self.solver = solver_cls(self.params, self.boundary, net)
         self.warnings = self._warnings()
@@ -246,6 +265,7 @@ class Simulation:
         self.time = 0.0
         self.steps = 0
         self._compressed_steps = 0
+        self.next_id = len(self.state)
         self.summary = RunSummary(
             solver=sim.solver,
             particles=len(self.state),
@@ -263,7 +283,11 @@ class Simulation:
                 fluid += round(
                     block_volume(block.shape, block.size, block.radius, block.height) / s**3
                 )
-        area = 0.0
+        poured = sum(e.emitted_volume(self.scene.simulation.duration) for e in self.emitters)
+        if self.world.cup is not None and self.scene.cup.fill > 0.0:
+            poured += self.scene.cup.fill * self.world.cup.capacity_ml * 1e-6
+        fluid += round(poured / s**3)
+        area = sum(obj.mesh.area for obj in self.world.objects)
         tank = self.scene.tank
         if tank is not None:
             e = np.subtract(tank.max, tank.min)
@@ -315,6 +339,23 @@ class Simulation:
                     f"[[spawn]] #{k} reaches {-lo[1]:.3g} m below the table top (y = 0); "
                     "those particles start inside the table and are pushed out at the first step"
                 )
+        cup = self.world.cup
+        if tank is not None and cup is not None:
+            lo, hi = cup.mesh.bounds
+            if np.any(lo < np.asarray(tank.min) - 1e-9) or np.any(
+                hi[[0, 2]] > np.asarray(tank.max)[[0, 2]] + 1e-9
+            ):
+                out.append(
+                    "the cup is not inside the tank: it crosses the tank walls, and liquid "
+                    "near them sees both; move [cup] position or enlarge the tank"
+                )
+        duration = self.scene.simulation.duration
+        for k, pour in enumerate(self.scene.pour, start=1):
+            if pour.start >= duration:
+                out.append(
+                    f"[[pour]] #{k} starts at {pour.start:g} s, after the run ends "
+                    f"({duration:g} s): it pours nothing"
+                )
         p = self.params
         nu = p.effective_kinematic_viscosity
         if nu > 0 and 0.125 * p.h**2 / nu < 0.1 * p.max_time_step:
@@ -337,15 +378,61 @@ class Simulation:
                 "or smaller blocks"
             )
 
+    def _emitters(self) -> list[Emitter]:
+        """One emitter per nozzle of each [[pour]] (a pour from all spouts shares its flow)."""
+        out = []
+        duration = self.scene.simulation.duration
+        nozzles = self.world.nozzles
+        for k, pour in enumerate(self.scene.pour, start=1):
+            where = f"[[pour]] #{k}"
+            if pour.position is not None:
+                direction = pour.direction if pour.direction is not None else (0.0, -1.0, 0.0)
+                chosen = [(pour.position, direction, pour.diameter)]
+            elif not nozzles:
+                what = (
+                    "there is no [machine]"
+                    if self.world.machine is None
+                    else f"the machine {self.world.machine.model!r} has no spouts"
+                )
+                raise SimulationError(
+                    f"{where} position: required because {what}; give position, direction "
+                    "and diameter of the nozzle"
+                )
+            elif pour.spout is not None:
+                if pour.spout > len(nozzles):
+                    raise SimulationError(
+                        f"{where} spout: {pour.spout} is not a spout of the machine "
+                        f"{self.world.machine.model!r}, which has {len(nozzles)} "
+                        f"(numbered from 1)"
+                    )
+                n = nozzles[pour.spout - 1]
+                chosen = [(n.position, n.direction, n.diameter)]
+            else:
+                chosen = [(n.position, n.direction, n.diameter) for n in nozzles]
+            stop = pour.stop if pour.stop is not None else math.inf
+            for position, direction, diameter in chosen:
+                out.append(
+                    Emitter(
+                        position, direction, diameter, pour.flow_rate / len(chosen),
+                        pour.start, min(stop, duration + 1.0), self.spacing,
+                    )
+                )  # fmt: skip
+        return out
+
     def _expected_speed(self) -> float:
         """Largest speed [m/s] the scene should reach: a free fall from the top of the liquid
-        to the floor, plus the fastest initial velocity."""
+        or the highest nozzle to the floor, plus the fastest initial or exit velocity."""
         floor = self.scene.tank.min[1] if self.scene.tank is not None else 0.0
         top = floor + self.spacing
         v0 = 0.0
         for block in self.scene.spawn:
             top = max(top, block.center[1] + _half_extents(block)[1])
             v0 = max(v0, float(np.linalg.norm(block.velocity)))
+        for e in self.emitters:
+            top = max(top, float(e.position[1]))
+            v0 = max(v0, e.speed)
+        if self.world.cup is not None and self.scene.cup.fill > 0.0:
+            top = max(top, float(self.world.cup.mesh.bounds[1][1]))
         g = float(np.linalg.norm(self.scene.simulation.gravity))
         return math.sqrt(2.0 * g * (top - floor)) + v0 if g > 0 else max(v0, 0.1)
 
@@ -369,7 +456,40 @@ class Simulation:
             walls.append(
                 table_wall(table.size, s, offset, table.restitution, table.friction, exclude)
             )
-        return walls
+        reach = self._reach()
+        meshes = [
+            mesh_wall(
+                obj.role, obj.mesh, obj.closed, s, offset, obj.restitution, obj.friction,
+                bounds=reach if obj.role == "machine" else None,
+            )
+            for obj in self.world.objects
+        ]  # fmt: skip
+        if table.enabled and meshes:
+            # The table under a machine's or cup's foot is covered: no liquid can reach it.
+            table = walls[-1]
+            above = table.samples + np.array([0.0, offset + s, 0.0])
+            covered = np.zeros(len(above), dtype=bool)
+            for obj in self.world.objects:
+                if obj.closed:
+                    covered |= obj.mesh.contains(above)
+            walls[-1] = replace(table, samples=table.samples[~covered])
+        return walls + meshes
+
+    def _reach(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box [m] liquid can get to: around the cup, the nozzles and the liquid blocks,
+        grown by OBJECT_REACH (a machine is made a wall only there)."""
+        pts = [e.position[None] for e in self.emitters]
+        if self.world.cup is not None:
+            pts.append(self.world.cup.mesh.bounds)
+        for block in self.scene.spawn:
+            half = _half_extents(block)
+            pts.append(np.array([np.subtract(block.center, half), np.add(block.center, half)]))
+        if self.scene.tank is not None:
+            pts.append(np.array([self.scene.tank.min, self.scene.tank.max]))
+        if not pts:
+            return np.full(3, -np.inf), np.full(3, np.inf)
+        pts = np.concatenate(pts)
+        return pts.min(axis=0) - OBJECT_REACH, pts.max(axis=0) + OBJECT_REACH
 
     def _spawn(self) -> ParticleState:
         s = self.spacing
@@ -400,8 +520,15 @@ class Simulation:
                     )  # fmt: skip
                 except SamplingError as exc:
                     raise SimulationError(f"{where}: {exc}") from None
+            pts = self._outside_objects(pts, where)
             xs.append(pts)
             vs.append(np.broadcast_to(np.asarray(block.velocity, dtype=np.float64), pts.shape))
+        cup = self.scene.cup
+        if cup is not None and cup.fill > 0.0 and self.world.cup is not None:
+            pts = self._outside_objects(cavity_lattice(self.world.cup.mesh, s), None)
+            n = round(cup.fill * self.world.cup.capacity_ml * 1e-6 / s**3)
+            xs.append(pts[:n])
+            vs.append(np.zeros((len(xs[-1]), 3)))
         x = np.concatenate(xs) if xs else np.zeros((0, 3))
         v = np.concatenate(vs) if vs else np.zeros((0, 3))
         n = len(x)
@@ -417,8 +544,24 @@ class Simulation:
             state.reorder(zorder_permutation(state["x"], self.h))
         return state
 
+    def _outside_objects(self, pts: np.ndarray, where: str | None) -> np.ndarray:
+        """The points [m] not inside (or within half a spacing of) a cup or machine; a
+        warning says how many of the block named by where were left out. Pushed out instead,
+        they could leave on the far side of a thin wall."""
+        keep = np.ones(len(pts), dtype=bool)
+        for w in self.walls:
+            if w.sdf is not None and len(pts):
+                inside = w.sdf.distance(pts) < 0.5 * self.spacing
+                if inside.any() and where is not None:
+                    self.warnings.append(
+                        f"{where}: {int((inside & keep).sum())} of its particles lie inside the "
+                        f"{w.name} and are left out"
+                    )
+                keep &= ~inside
+        return pts[keep]
+
     def _domain_box(self) -> tuple[np.ndarray, np.ndarray]:
-        pts = [self.boundary.positions, self.state["x"]]
+        pts = [self.boundary.positions, self.state["x"], *(e.layer for e in self.emitters)]
         pts = np.concatenate([p for p in pts if len(p)]) if any(len(p) for p in pts) else None
         if pts is None:
             return np.full(3, -np.inf), np.full(3, np.inf)
@@ -434,13 +577,37 @@ class Simulation:
             dt = min(dt_max, self.params.max_time_step)
             self.time += dt
             self.steps += 1
+            self._emit(self.time - dt, self.time)
             return StepInfo(dt=dt, limit="max_time_step")
         info = self.solver.step(self.state, dt_max)
+        t0 = self.time
         self.time += info.dt
         self.steps += 1
         self._check_health(info)
         self._remove_escaped()
+        self._emit(t0, self.time)
         return info
+
+    def _emit(self, t0: float, t1: float) -> None:
+        """Adds the particles the pours release in (t0, t1], where they are at t1."""
+        for e in self.emitters:
+            x, v = e.emit(t0, t1)
+            n = len(x)
+            if n == 0:
+                continue
+            new = ParticleState(
+                x=x,
+                v=v,
+                mass=np.full(n, self.solver.particle_mass()),
+                density=np.full(n, self.liquid.density),
+                color=np.tile(np.asarray(self.liquid.color, dtype=np.float32), (n, 1)),
+                id=np.arange(self.next_id, self.next_id + n, dtype=np.int64),
+            )
+            self.next_id += n
+            self.summary.emitted += n
+            self.summary.emitted_volume += n * self.spacing**3
+            self.state.append(new)
+            self.solver.invalidate()
 
     def _check_health(self, info: StepInfo) -> None:
         x, v = self.state["x"], self.state["v"]
@@ -533,6 +700,9 @@ class Simulation:
         out["solver_last_dt"] = np.float64(self.solver.last_dt)
         out["summary_escaped"] = np.int64(self.summary.escaped)
         out["summary_wall_hits"] = np.int64(self.summary.wall_hits)
+        out["summary_emitted"] = np.int64(self.summary.emitted)
+        out["summary_emitted_volume"] = np.float64(self.summary.emitted_volume)
+        out["next_id"] = np.int64(self.next_id)
         out["guard_compressed_steps"] = np.int64(self._compressed_steps)
         return out
 
@@ -563,6 +733,9 @@ class Simulation:
         self.solver.last_dt = float(checkpoint["solver_last_dt"])
         self.summary.escaped = int(checkpoint["summary_escaped"])
         self.summary.wall_hits = int(checkpoint["summary_wall_hits"])
+        self.summary.emitted = int(checkpoint["summary_emitted"])
+        self.summary.emitted_volume = float(checkpoint["summary_emitted_volume"])
+        self.next_id = int(checkpoint["next_id"])
         self._compressed_steps = int(checkpoint["guard_compressed_steps"])
         self.summary.particles = len(self.state)
         self.solver.invalidate()
@@ -656,6 +829,7 @@ class Simulation:
             summary.frames = writer.frame_count
             summary.simulated_time = self.time
             summary.particles = len(self.state)
+            summary.inside_solid = self.solver.net.inside_count(self.state["x"])
             if dts:
                 summary.mean_density_error = float(np.mean(errors))
                 summary.max_density_error = float(np.max(errors))

@@ -25,6 +25,7 @@ from .state import ParticleState
 class Classic(Solver):
     name = "classic"
     kernel = "poly6"
+    surface_tension_model = "colour_field"  # the original tool's Mueller (2003) force
 
     @property
     def stiffness(self) -> float:

@@ -11,8 +11,9 @@ A step, in the order of SPlisHSPlasH's TimeStepDFSPH:
 4. constant-density solve: correct v* until the mean compression of the predicted density
    is below ``density_tolerance`` (at least two iterations);
 5. x += dt v* (with the safety net), v = v*.
-Both solves are warm-started with half of the previous step's stiffness kappa = p / rho;
-kappa of the divergence solve scales with 1/dt and is rescaled when dt changes.
+Both solves are warm-started with half of the previous step's stiffness kappa = p / rho, where
+the liquid is compressing at the start of the solve; kappa of the divergence solve scales
+with 1/dt and is rescaled when dt changes.
 """
 
 from __future__ import annotations
@@ -81,28 +82,35 @@ class DFSPH(Solver):
         err = np.empty(len(state))
         args = (m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, nb.fb_off, nb.fb_idx, nb.fb_grad)
 
-        # Warm start: apply part of the last step's pressure, then iterate on the remainder.
-        kappa *= WARM_START
-        np.divide(kappa, rho, out=k_over_rho)
-        kernels.pressure_velocity_update(v, k_over_rho, *args, dt, 1.0)
-
         if divergence:
             tol = p.divergence_tolerance
             min_iter = 1
         else:
             tol = p.density_tolerance
             min_iter = 2
-        iterations = 0
-        while True:
+
+        def residual(kappa_out):
             if divergence:
                 kernels.dfsph_divergence_iteration(
-                    v, m, rho, alpha, *args[1:], dt, MIN_DIVERGENCE_NEIGHBOURS, kappa,
+                    v, m, rho, alpha, *args[1:], dt, MIN_DIVERGENCE_NEIGHBOURS, kappa_out,
                     k_over_rho, err,
                 )  # fmt: skip
             else:
                 kernels.dfsph_density_iteration(
-                    v, m, rho, alpha, *args[1:], dt, p.rest_density, kappa, k_over_rho, err
+                    v, m, rho, alpha, *args[1:], dt, p.rest_density, kappa_out, k_over_rho, err
                 )
+
+        # Warm start: apply part of the last step's pressure, then iterate on the remainder;
+        # only where the liquid is compressing now (as SPlisHSPlasH does). A drop that hit
+        # the cup was stopped by last step's pressure; applying it again throws it back out.
+        kappa *= WARM_START
+        residual(np.zeros_like(kappa))
+        kappa[err <= 0.0] = 0.0
+        np.divide(kappa, rho, out=k_over_rho)
+        kernels.pressure_velocity_update(v, k_over_rho, *args, dt, 1.0)
+        iterations = 0
+        while True:
+            residual(kappa)
             error = float(err.sum()) / max(len(err), 1)
             if (iterations >= min_iter and error <= tol) or iterations >= p.max_iterations:
                 break

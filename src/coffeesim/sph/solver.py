@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,13 @@ from . import kernels
 from .boundary_akinci2012 import KERNELS, BoundaryParticles, lattice_density_sum
 from .neighbours import NeighbourGrid
 from .state import ParticleState
+from .surface_tension_akinci2013 import AkinciSurfaceTension
+from .surface_tension_akinci2013 import time_step_limit as akinci_time_step_limit
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from ..geometry.sdf import SignedDistanceGrid
 
 SURFACE_THRESHOLD = 0.3229
 """Colour-field gradient |n| above which a particle is at the surface, times h [-].
@@ -127,19 +135,52 @@ class Neighbourhood:
 
 
 class SafetyNet:
-    """Keeps particle centres out of the wall solids (boxes grown by ``margin`` [m])."""
+    """Keeps particle centres out of the wall solids, at least ``margin`` [m] away: the boxes
+    (grown by margin) first, then the signed-distance grids of mesh walls (cups, machines),
+    each with its restitution (see geometry.kernels.sdf_safety_net)."""
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, restitution: np.ndarray, margin: float):
-        self.lo = np.ascontiguousarray(np.asarray(lo, dtype=np.float64).reshape(-1, 3) - margin)
-        self.hi = np.ascontiguousarray(np.asarray(hi, dtype=np.float64).reshape(-1, 3) + margin)
+    def __init__(
+        self, lo: np.ndarray, hi: np.ndarray, restitution: np.ndarray, margin: float,
+        sdfs: Sequence[tuple[SignedDistanceGrid, float]] = (),
+    ):  # fmt: skip
+        self.solid_lo = np.asarray(lo, dtype=np.float64).reshape(-1, 3)
+        self.solid_hi = np.asarray(hi, dtype=np.float64).reshape(-1, 3)
+        self.lo = np.ascontiguousarray(self.solid_lo - margin)
+        self.hi = np.ascontiguousarray(self.solid_hi + margin)
         self.restitution = np.ascontiguousarray(restitution, dtype=np.float64)
+        self.margin = float(margin)
+        self.sdfs = [(grid, float(r)) for grid, r in sdfs]
 
     def apply(self, x_old: np.ndarray, x: np.ndarray, v: np.ndarray) -> int:
-        if len(self.lo) == 0 or len(x) == 0:
+        if len(x) == 0:
             return 0
-        hits = np.zeros(len(x), dtype=np.int64)
-        kernels.box_safety_net(x_old, x, v, self.lo, self.hi, self.restitution, hits)
-        return int(hits.sum())
+        total = 0
+        if len(self.lo):
+            hits = np.zeros(len(x), dtype=np.int64)
+            kernels.box_safety_net(x_old, x, v, self.lo, self.hi, self.restitution, hits)
+            total += int(hits.sum())
+        for grid, restitution in self.sdfs:
+            hits = np.zeros(len(x), dtype=np.int64)
+            grid.push_out(x_old, x, v, self.margin, restitution, hits)
+            total += int(hits.sum())
+        if self.sdfs and len(self.lo):
+            # Where a mesh meets a box (a cup on the table) its push can lead back into the
+            # box's margin: a second box pass settles that wedge.
+            hits = np.zeros(len(x), dtype=np.int64)
+            kernels.box_safety_net(x_old, x, v, self.lo, self.hi, self.restitution, hits)
+            total += int(hits.sum())
+        return total
+
+    def inside_count(self, x: np.ndarray) -> int:
+        """How many particle centres x (n, 3) [m] lie inside a wall solid (a box, not grown by
+        the margin, or a signed-distance grid's solid)."""
+        x = np.asarray(x, dtype=np.float64).reshape(-1, 3)
+        inside = np.zeros(len(x), dtype=bool)
+        for lo, hi in zip(self.solid_lo, self.solid_hi, strict=True):
+            inside |= np.all((x > lo) & (x < hi), axis=1)
+        for grid, _ in self.sdfs:
+            inside |= grid.inside(x)
+        return int(np.count_nonzero(inside))
 
 
 class Solver:
@@ -147,6 +188,8 @@ class Solver:
 
     name = ""
     kernel = "cubic"  # the density kernel; the classic solver uses poly6
+    surface_tension_model = "akinci2013"  # or "colour_field" (Mueller 2003, the classic solver)
+    akinci: AkinciSurfaceTension | None = None  # built from the parameters at first use
 
     def __init__(self, params: FluidParameters, boundary: BoundaryParticles, net: SafetyNet):
         self.params = params
@@ -203,8 +246,18 @@ class Solver:
 
     def add_surface_tension(self, state: ParticleState, acc: np.ndarray) -> None:
         p = self.params
-        if p.surface_tension > 0.0:
-            nb = self.neighbours(state)
+        if p.surface_tension <= 0.0:
+            return
+        nb = self.neighbours(state)
+        if self.surface_tension_model == "akinci2013":
+            if self.akinci is None:
+                self.akinci = AkinciSurfaceTension.from_surface_tension(
+                    p.surface_tension, p.rest_density, p.spacing, p.h, self.name
+                )
+            self.akinci.add_acceleration(
+                state["x"], state["mass"], state["density"], nb, self.boundary, acc
+            )
+        else:
             kernels.surface_tension_color_field(
                 state["x"], state["mass"], state["density"], nb.ff_off, nb.ff_idx,
                 self.boundary.positions, WALL_WETTING * self.boundary.volumes, nb.fb_off,
@@ -225,7 +278,11 @@ class Solver:
         nu = p.effective_kinematic_viscosity
         if nu > 0.0:
             limits["viscosity"] = 0.125 * p.h * p.h / nu
-        if p.surface_tension > 0.0:
+        if p.surface_tension > 0.0 and self.surface_tension_model == "akinci2013":
+            limits["surface_tension"] = akinci_time_step_limit(
+                p.surface_tension, p.rest_density, p.h
+            )
+        elif p.surface_tension > 0.0:
             limits["surface_tension"] = math.sqrt(
                 p.rest_density * p.h**3 / (2.0 * math.pi * p.surface_tension)
             )

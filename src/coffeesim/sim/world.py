@@ -1,0 +1,155 @@
+"""The coffee world of a scene: its cup and machine as placed meshes, and the nozzles its pours
+come out of.
+
+Models are built-in names (``coffeesim.geometry.cups``, ``coffeesim.geometry.machines``),
+``"none"``, or mesh files: a path (relative to the scene file's folder) or a bare name looked
+up in the ``[assets]`` folder with the extensions trimesh reads. A cup without a position
+stands on the machine's cup platform, under its spouts (or at the origin with no machine).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from ..geometry.cups import CUP_NAMES, builtin_cup
+from ..geometry.machines import MACHINE_NAMES, MachineModel, Nozzle, builtin_machine
+from ..geometry.meshes import (
+    MeshError,
+    check_size,
+    container_capacity,
+    is_closed,
+    load_mesh,
+    place,
+)
+from ..scene import Scene
+
+MODEL_EXTENSIONS = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
+"""File types looked for when a model is given by bare name."""
+
+CUP_EXTENT = (0.01, 1.0)
+"""Smallest and largest extent [m] a cup may have: outside it, a model is in the wrong unit."""
+MACHINE_EXTENT = (0.02, 3.0)
+
+
+class WorldError(ValueError):
+    """A cup, machine or pour that cannot be built as given (one line, names the key or file)."""
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    """A cup or machine in scene coordinates: its mesh [m] and wall material."""
+
+    role: str  # "cup" | "machine"
+    model: str  # the scene's model value
+    mesh: trimesh.Trimesh
+    closed: bool  # a watertight solid (False: an open or thin shell)
+    restitution: float
+    friction: float
+    capacity_ml: float | None = None  # cups: liquid held brim-full
+
+
+@dataclass(frozen=True)
+class World:
+    cup: PlacedObject | None
+    machine: PlacedObject | None
+    nozzles: tuple[Nozzle, ...]  # the machine's spouts, placed
+
+    @property
+    def objects(self) -> list[PlacedObject]:
+        return [o for o in (self.cup, self.machine) if o is not None]
+
+
+def resolve_model_path(model: str, scene: Scene, base_dir: Path) -> Path:
+    """The file a non-built-in model names: a path relative to base_dir (the scene file's
+    folder), or a bare name in the [assets] folder; WorldError naming what was tried."""
+    given = Path(model).expanduser()
+    path = given if given.is_absolute() else base_dir / given
+    if path.suffix or path.exists():
+        return path
+    assets = Path(scene.assets.dir).expanduser()
+    assets = assets if assets.is_absolute() else base_dir / assets
+    for ext in MODEL_EXTENSIONS:
+        candidate = assets / f"{model}{ext}"
+        if candidate.is_file():
+            return candidate
+    raise MeshError(
+        f"{model!r} is neither a built-in model nor a file: no {path} and no "
+        f"{assets / model}.{{obj,stl,ply,glb}} ([assets] dir)"
+    )
+
+
+def build_world(scene: Scene, base_dir: str | Path | None = None) -> World:
+    """The cup, machine and nozzles of a scene; WorldError for a model that cannot be used."""
+    base = Path(base_dir) if base_dir is not None else Path.cwd()
+    machine, nozzles, platform = _machine(scene, base)
+    cup = _cup(scene, base, platform)
+    return World(cup, machine, nozzles)
+
+
+def _load_user_model(role: str, model: str, scene: Scene, base: Path):
+    """The user's mesh as in its file, and the file's path."""
+    try:
+        path = resolve_model_path(model, scene, base)
+        mesh = load_mesh(path, what=role)
+    except MeshError as exc:
+        raise WorldError(f"[{role}] model: {exc}") from None
+    return mesh, path
+
+
+def _machine(scene: Scene, base: Path):
+    """The placed machine (or None), its placed nozzles and the cup platform point [m]."""
+    s = scene.machine
+    if s is None or s.model == "none":
+        return None, (), np.zeros(3)
+    position = s.position if s.position is not None else (0.0, 0.0, 0.0)
+    if s.model in MACHINE_NAMES:
+        m: MachineModel = builtin_machine(s.model).transformed(s.scale, s.rotation, position)
+        mesh, closed, nozzles, platform = m.mesh, True, m.nozzles, np.asarray(m.cup_position)
+    else:
+        raw, path = _load_user_model("machine", s.model, scene, base)
+        mesh = place(raw, s.scale, s.rotation, position)
+        _check_placed_size(mesh, "machine", path, MACHINE_EXTENT)
+        closed, nozzles = is_closed(mesh), ()
+        platform = np.asarray(position, dtype=np.float64)
+    obj = PlacedObject("machine", s.model, mesh, closed, s.restitution, s.friction)
+    return obj, tuple(nozzles), platform
+
+
+def _cup(scene: Scene, base: Path, platform: np.ndarray) -> PlacedObject | None:
+    s = scene.cup
+    if s is None or s.model == "none":
+        return None
+    position = s.position if s.position is not None else tuple(platform)
+    if s.model in CUP_NAMES:
+        model = builtin_cup(s.model)
+        mesh = place(model.mesh, s.scale, s.rotation, position)
+        closed = True
+        capacity = model.capacity_ml * s.scale**3
+    else:
+        raw, path = _load_user_model("cup", s.model, scene, base)
+        mesh = place(raw, s.scale, s.rotation, position)
+        _check_placed_size(mesh, "cup", path, CUP_EXTENT)
+        closed = is_closed(mesh)
+        capacity = container_capacity(mesh) * 1e6
+    return PlacedObject("cup", s.model, mesh, closed, s.restitution, s.friction, capacity)
+
+
+def _check_placed_size(mesh: trimesh.Trimesh, role: str, path: Path, extent) -> None:
+    """A cup of 80 m is a file in millimetres: say so before sampling it."""
+    try:
+        check_size(mesh, role, str(path), *extent)
+    except MeshError as exc:
+        raise WorldError(f"[{role}] model: {exc}") from None
+
+
+__all__ = [
+    "PlacedObject",
+    "World",
+    "WorldError",
+    "build_world",
+    "resolve_model_path",
+]
