@@ -40,7 +40,7 @@ def test_emitted_volume_matches_flow_rate_times_time(flow, diameter, spacing, st
     t, count = 0.0, 0
     while t < stop + 0.1:
         dt = rng.uniform(1e-5, 2e-3)
-        x, _ = e.emit(t, t + dt)
+        x, _, _ = e.emit(t, t + dt)
         count += len(x)
         t += dt
     volume = count * spacing**3
@@ -53,21 +53,22 @@ def test_emission_does_not_depend_on_the_steps():
     at the exit velocity to the same time, they coincide."""
     e = Emitter((0.01, 0.1, -0.02), (0.3, -1, 0.1), 0.004, 2e-6, 0.1, 0.6, 0.0015)
     end = 0.5
-    coarse, _ = e.emit(0.0, end)
+    coarse, _, times = e.emit(0.0, end)
     pieces = []
     for a in np.arange(0.0, end, 0.001):
-        x, v = e.emit(a, a + 0.001)
+        x, v, _ = e.emit(a, a + 0.001)
         pieces.append(x + v * (end - (a + 0.001)))
     fine = np.concatenate(pieces)
     assert len(coarse) == len(fine) == e.layers_by(end) * e.layer_size > 0
     np.testing.assert_allclose(fine, coarse, atol=1e-12)
+    assert np.all((times > 0.1) & (times < end))
 
 
 def test_layers_leave_one_spacing_apart_along_the_direction():
     s = 0.002
     direction = np.array([1.0, -2.0, 0.5])
     e = Emitter((0.0, 0.2, 0.0), direction, 0.006, 1e-6, 0.0, 1.0, s)
-    x, v = e.emit(0.0, 10 * e.interval)
+    x, v, _ = e.emit(0.0, 10 * e.interval)
     unit = direction / np.linalg.norm(direction)
     along = (x - e.position) @ unit
     layers = np.unique(np.round(along / s, 6))

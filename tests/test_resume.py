@@ -150,3 +150,33 @@ def test_resume_from_a_frame_without_a_complete_checkpoint_is_a_clear_error(tmp_
             zf.writestr(name, data)
     with pytest.raises(OutputError, match="incomplete checkpoint"):
         Simulation(scene).run(tmp_path / "run", resume=True)
+
+
+POUR_SCENE = """
+[simulation]
+particle_spacing = 0.004
+duration = 0.4
+fps = 20
+[cup]
+model = "mug"
+position = [0.0, 0.0, 0.0]
+[[pour]]
+position = [0.0, 0.13, 0.0]
+diameter = 0.01
+flow_rate = 2.0e-5
+start = 0.05
+"""
+
+
+def test_resume_with_a_pour_equals_uninterrupted(tmp_path):
+    """A pour emits from the time alone and its newest particles are held on their exit path
+    by state that the checkpoint carries: a resumed pour gives byte-identical frames."""
+    scene = loads_scene(POUR_SCENE)
+    whole = Simulation(scene).run(tmp_path / "whole")
+    assert whole.emitted > 0
+    stopped = Simulation(scene)
+    stopped.run(tmp_path / "parts", cancel=lambda: stopped.time > 0.17)
+    summary = Simulation(scene).run(tmp_path / "parts", resume=True)
+    assert summary.status == "finished" and summary.resumed_from_frame > 2
+    assert summary.emitted == whole.emitted
+    assert frame_bytes(tmp_path / "parts") == frame_bytes(tmp_path / "whole")

@@ -145,7 +145,10 @@ def _print_summary(s, out: Path) -> None:
             f"divergence {s.mean_divergence_iterations:.1f} per step"
         )
     if s.emitted:
-        lines.append(f"poured        {s.emitted:,} particles, {s.emitted_volume * 1e6:.2f} ml")
+        held = f" ({s.pour_skipped} held back: liquid at the nozzle)" if s.pour_skipped else ""
+        lines.append(
+            f"poured        {s.emitted:,} particles, {s.emitted_volume * 1e6:.2f} ml{held}"
+        )
     lines.append(
         f"escaped       {s.escaped} particles; inside a solid at the end {s.inside_solid}; "
         f"safety-net corrections {s.wall_hits}"

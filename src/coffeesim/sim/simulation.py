@@ -55,10 +55,10 @@ SAFETY_MARGIN = 0.1
 keeps the liquid about 0.3-0.5 spacings away (less where it presses hardest), so the safety
 net only catches what the pressure did not stop."""
 
-OBJECT_REACH = 0.05
+OBJECT_REACH = 0.08
 """How far [m] around the cup, the nozzles and the liquid blocks a machine's surface is made a
-wall: liquid never gets farther, and a whole machine at a few millimetres would be hundreds
-of thousands of wall particles."""
+wall (a whole machine at a few millimetres would be hundreds of thousands of wall particles);
+liquid that splashes farther is removed and counted as escaped."""
 
 ESCAPE_DISTANCE = 1.0
 """Particles farther than this [m] outside the box around all walls and liquid are removed
@@ -171,6 +171,7 @@ class RunSummary:
     inside_solid: int = 0  # particles whose centre ended inside a wall, cup or machine
     emitted: int = 0  # particles the pours added
     emitted_volume: float = 0.0  # m^3 the pours added
+    pour_skipped: int = 0  # pour particles not emitted: their site was taken by liquid
     wall_hits: int = 0  # safety-net corrections
     resumed_from_frame: int = 0  # 0: a run from the start; k: continued after frame k - 1
 
@@ -469,9 +470,13 @@ class Simulation:
             table = walls[-1]
             above = table.samples + np.array([0.0, offset + s, 0.0])
             covered = np.zeros(len(above), dtype=bool)
+            r_lo, r_hi = reach
+            within = np.all((above >= r_lo) & (above <= r_hi), axis=1)
             for obj in self.world.objects:
                 if obj.closed:
-                    covered |= obj.mesh.contains(above)
+                    # A machine is a wall only within reach: beyond it the table stays.
+                    mask = within if obj.role == "machine" else np.ones(len(above), dtype=bool)
+                    covered[mask] |= obj.mesh.contains(above[mask])
             walls[-1] = replace(table, samples=table.samples[~covered])
         return walls + meshes
 
@@ -561,6 +566,11 @@ class Simulation:
         return pts[keep]
 
     def _domain_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where particles are simulated: ESCAPE_DISTANCE around the walls and the liquid,
+        and with a machine only the part of it that is a wall (beyond, liquid would fall
+        into a machine that is not there)."""
+        if self.world.machine is not None:
+            return self._reach()
         pts = [self.boundary.positions, self.state["x"], *(e.layer for e in self.emitters)]
         pts = np.concatenate([p for p in pts if len(p)]) if any(len(p) for p in pts) else None
         if pts is None:
@@ -585,13 +595,37 @@ class Simulation:
         self.steps += 1
         self._check_health(info)
         self._remove_escaped()
+        self._hold_inflow()
         self._emit(t0, self.time)
         return info
 
+    def _hold_inflow(self) -> None:
+        """Puts particles still in their first layer intervals back on their exit path."""
+        st = self.state
+        if "inflow_end" not in st:
+            return
+        held = st["inflow_end"] > self.time
+        if held.any():
+            age = self.time - st["inflow_start"][held]
+            st["v"][held] = st["inflow_velocity"][held]
+            st["x"][held] = st["inflow_origin"][held] + st["v"][held] * age[:, None]
+            self.solver.invalidate()
+
     def _emit(self, t0: float, t1: float) -> None:
-        """Adds the particles the pours release in (t0, t1], where they are at t1."""
+        """Adds the particles the pours release in (t0, t1], where they are at t1.
+
+        A site with liquid closer than half a spacing is skipped (counted in the summary):
+        two particles on top of each other would blow the pressure solve apart."""
         for e in self.emitters:
-            x, v = e.emit(t0, t1)
+            x, v, t_emit = e.emit(t0, t1)
+            if len(x) and len(self.state):
+                x_old = self.state["x"]
+                near = np.all(np.abs(x_old - e.position) < e.diameter + 4 * self.spacing, 1)
+                if near.any():
+                    d = np.linalg.norm(x[:, None, :] - x_old[near][None], axis=-1).min(axis=1)
+                    free = d >= 0.5 * self.spacing
+                    self.summary.pour_skipped += int((~free).sum())
+                    x, v, t_emit = x[free], v[free], t_emit[free]
             n = len(x)
             if n == 0:
                 continue
@@ -602,6 +636,10 @@ class Simulation:
                 density=np.full(n, self.liquid.density),
                 color=np.tile(np.asarray(self.liquid.color, dtype=np.float32), (n, 1)),
                 id=np.arange(self.next_id, self.next_id + n, dtype=np.int64),
+                inflow_origin=x - v * (t1 - t_emit)[:, None],
+                inflow_velocity=v,
+                inflow_start=t_emit,
+                inflow_end=t_emit + e.guide_time,
             )
             self.next_id += n
             self.summary.emitted += n
@@ -702,6 +740,7 @@ class Simulation:
         out["summary_wall_hits"] = np.int64(self.summary.wall_hits)
         out["summary_emitted"] = np.int64(self.summary.emitted)
         out["summary_emitted_volume"] = np.float64(self.summary.emitted_volume)
+        out["summary_pour_skipped"] = np.int64(self.summary.pour_skipped)
         out["next_id"] = np.int64(self.next_id)
         out["guard_compressed_steps"] = np.int64(self._compressed_steps)
         return out
@@ -735,6 +774,7 @@ class Simulation:
         self.summary.wall_hits = int(checkpoint["summary_wall_hits"])
         self.summary.emitted = int(checkpoint["summary_emitted"])
         self.summary.emitted_volume = float(checkpoint["summary_emitted_volume"])
+        self.summary.pour_skipped = int(checkpoint["summary_pour_skipped"])
         self.next_id = int(checkpoint["next_id"])
         self._compressed_steps = int(checkpoint["guard_compressed_steps"])
         self.summary.particles = len(self.state)

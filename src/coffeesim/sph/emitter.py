@@ -10,6 +10,12 @@ with the layer count derived from the time: the particles a step emits depend on
 step's time interval, so a run continued from a checkpoint emits exactly what an
 uninterrupted run does.
 
+A new particle is held on its straight exit path, at the exit velocity, for its first
+GUIDED_LAYERS layer intervals (SPlisHSPlasH's emitters likewise move particles kinematically
+until they leave the emitter): the nozzle is an inflow, so nothing (adhesion to the spout,
+cohesion with a drop hanging below it) pulls liquid back into the place the next layer is
+emitted, which would put two particles almost on top of each other.
+
 The exit speed u follows from the flow rate and the lattice's cross-section N s², which differs
 from the nozzle's area when the nozzle spans only a few spacings; keeping the flow rate exact
 is what a pour is for, so u gives way (``speed`` tells what it is).
@@ -20,6 +26,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+GUIDED_LAYERS = 2
+"""Layer intervals a new particle is held on its exit path (it then is two spacings out)."""
 
 
 def disc_lattice(diameter: float, spacing: float) -> np.ndarray:
@@ -89,18 +98,22 @@ class Emitter:
         """Volume [m³] emitted by time t [s]."""
         return self.layers_by(t) * self.layer_volume
 
-    def emit(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def guide_time(self) -> float:
+        """How long [s] a new particle is held on its exit path."""
+        return GUIDED_LAYERS * self.interval
+
+    def emit(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Particles of the layers that leave in (t0, t1] [s], placed where they are at t1.
 
-        Returns positions [m] (k, 3) and velocities [m/s] (k, 3). A layer that left at t_k
-        has moved u (t1 - t_k) along the direction (gravity over a fraction of a step is
-        left to the solver).
+        Returns positions [m] (k, 3), velocities [m/s] (k, 3) and the times [s] (k,) they
+        left: a layer that left at t_k has moved u (t1 - t_k) along the direction.
         """
         first, last = self.layers_by(t0), self.layers_by(t1)
         if last <= first:
-            return np.zeros((0, 3)), np.zeros((0, 3))
-        ages = t1 - (self.start + (np.arange(first, last) + 0.5) * self.interval)
-        shift = (self.speed * ages)[:, None, None] * self.direction
+            return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+        times = self.start + (np.arange(first, last) + 0.5) * self.interval
+        shift = (self.speed * (t1 - times))[:, None, None] * self.direction
         x = (self.layer[None, :, :] + shift).reshape(-1, 3)
         v = np.broadcast_to(self.speed * self.direction, x.shape).copy()
-        return x, v
+        return x, v, np.repeat(times, self.layer_size)
