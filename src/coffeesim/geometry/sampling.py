@@ -18,7 +18,6 @@ import numpy as np
 
 from .kernels import (
     CELL_BITS,
-    accept_darts,
     accept_darts_hashed,
     mesh_closest,
     ray_first_hit,
@@ -81,8 +80,7 @@ def random_in_block(
     margin = np.minimum(0.25 * spacing, 0.5 * half)
     lo = center - half + margin
     span = 2.0 * (half - margin)
-    min_d = RANDOM_MIN_DISTANCE * spacing
-    out = np.empty((count, 3))
+    darts = _Darts(lo, RANDOM_MIN_DISTANCE * spacing, count)
     accepted = 0
     for _attempt in range(50):
         need = count - accepted
@@ -91,11 +89,12 @@ def random_in_block(
             rx = cand[:, 0] - center[0]
             rz = cand[:, 2] - center[2]
             cand = cand[rx * rx + rz * rz <= (radius - margin[0]) ** 2]
-        if accepted:
-            cand = np.concatenate([out[:accepted], cand])
-        accepted = accept_darts(np.ascontiguousarray(cand), min_d, lo, count, out)
+        if len(cand):
+            darts.throw(cand)
+        # Darts are accepted in order, so the first count accepted are the block's points.
+        accepted = min(int(darts.counts[1]), count)
         if accepted == count:
-            return out
+            return darts.samples[:count].copy()
     raise SamplingError(
         f"could only place {accepted} of {count} particles {RANDOM_MIN_DISTANCE:g} spacings "
         "apart in the block; use a larger block or a smaller count"
