@@ -537,17 +537,24 @@ class Simulation:
         x = np.concatenate(xs) if xs else np.zeros((0, 3))
         v = np.concatenate(vs) if vs else np.zeros((0, 3))
         n = len(x)
-        state = ParticleState(
-            x=x.astype(np.float64),
-            v=v.astype(np.float64),
-            mass=np.full(n, self.solver.particle_mass()),
-            density=np.full(n, self.liquid.density),
-            color=np.tile(np.asarray(self.liquid.color, dtype=np.float32), (n, 1)),
-            id=np.arange(n, dtype=np.int64),
-        )
+        state = self._liquid(x.astype(np.float64), v.astype(np.float64), 0)
         if n:
             state.reorder(zorder_permutation(state["x"], self.h))
         return state
+
+    def _liquid(self, x: np.ndarray, v: np.ndarray, first_id: int, **extra) -> ParticleState:
+        """New liquid particles at rest density with the liquid's colour: positions [m] and
+        velocities [m/s] (n, 3), ids from first_id, and extra fields."""
+        n = len(x)
+        return ParticleState(
+            x=x,
+            v=v,
+            mass=np.full(n, self.solver.particle_mass()),
+            density=np.full(n, self.liquid.density),
+            color=np.tile(np.asarray(self.liquid.color, dtype=np.float32), (n, 1)),
+            id=np.arange(first_id, first_id + n, dtype=np.int64),
+            **extra,
+        )
 
     def _outside_objects(self, pts: np.ndarray, where: str | None) -> np.ndarray:
         """The points [m] not inside (or within half a spacing of) a cup or machine; a
@@ -629,13 +636,10 @@ class Simulation:
             n = len(x)
             if n == 0:
                 continue
-            new = ParticleState(
-                x=x,
-                v=v,
-                mass=np.full(n, self.solver.particle_mass()),
-                density=np.full(n, self.liquid.density),
-                color=np.tile(np.asarray(self.liquid.color, dtype=np.float32), (n, 1)),
-                id=np.arange(self.next_id, self.next_id + n, dtype=np.int64),
+            new = self._liquid(
+                x,
+                v,
+                self.next_id,
                 inflow_origin=x - v * (t1 - t_emit)[:, None],
                 inflow_velocity=v,
                 inflow_start=t_emit,
