@@ -65,7 +65,7 @@ class World:
 
 def resolve_model_path(model: str, scene: Scene, base_dir: Path) -> Path:
     """The file a non-built-in model names: a path relative to base_dir (the scene file's
-    folder), or a bare name in the [assets] folder; WorldError naming what was tried."""
+    folder), or a bare name in the [assets] folder; MeshError naming what was tried."""
     given = Path(model).expanduser()
     path = given if given.is_absolute() else base_dir / given
     if path.suffix or path.exists():
@@ -90,14 +90,16 @@ def build_world(scene: Scene, base_dir: str | Path | None = None) -> World:
     return World(cup, machine, nozzles)
 
 
-def _load_user_model(role: str, model: str, scene: Scene, base: Path):
-    """The user's mesh as in its file, and the file's path."""
+def _user_model(role: str, settings, scene: Scene, base: Path, position, extent):
+    """The user's mesh file, read, placed (scale, rotation, position) and checked for a size
+    that fits the role (a cup of 80 m is a file in millimetres: say so before sampling it)."""
     try:
-        path = resolve_model_path(model, scene, base)
-        mesh = load_mesh(path, what=role)
+        path = resolve_model_path(settings.model, scene, base)
+        mesh = place(load_mesh(path, what=role), settings.scale, settings.rotation, position)
+        check_size(mesh, role, str(path), *extent)
     except MeshError as exc:
         raise WorldError(f"[{role}] model: {exc}") from None
-    return mesh, path
+    return mesh
 
 
 def _machine(scene: Scene, base: Path):
@@ -110,9 +112,7 @@ def _machine(scene: Scene, base: Path):
         m: MachineModel = builtin_machine(s.model).transformed(s.scale, s.rotation, position)
         mesh, closed, nozzles, platform = m.mesh, True, m.nozzles, np.asarray(m.cup_position)
     else:
-        raw, path = _load_user_model("machine", s.model, scene, base)
-        mesh = place(raw, s.scale, s.rotation, position)
-        _check_placed_size(mesh, "machine", path, MACHINE_EXTENT)
+        mesh = _user_model("machine", s, scene, base, position, MACHINE_EXTENT)
         closed, nozzles = is_closed(mesh), ()
         platform = np.asarray(position, dtype=np.float64)
     obj = PlacedObject("machine", s.model, mesh, closed, s.restitution, s.friction)
@@ -130,20 +130,10 @@ def _cup(scene: Scene, base: Path, platform: np.ndarray) -> PlacedObject | None:
         closed = True
         capacity = model.capacity_ml * s.scale**3
     else:
-        raw, path = _load_user_model("cup", s.model, scene, base)
-        mesh = place(raw, s.scale, s.rotation, position)
-        _check_placed_size(mesh, "cup", path, CUP_EXTENT)
+        mesh = _user_model("cup", s, scene, base, position, CUP_EXTENT)
         closed = is_closed(mesh)
         capacity = container_capacity(mesh) * 1e6
     return PlacedObject("cup", s.model, mesh, closed, s.restitution, s.friction, capacity)
-
-
-def _check_placed_size(mesh: trimesh.Trimesh, role: str, path: Path, extent) -> None:
-    """A cup of 80 m is a file in millimetres: say so before sampling it."""
-    try:
-        check_size(mesh, role, str(path), *extent)
-    except MeshError as exc:
-        raise WorldError(f"[{role}] model: {exc}") from None
 
 
 __all__ = [
