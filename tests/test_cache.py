@@ -12,7 +12,9 @@ from coffeesim.sim.cache import (
     FrameWriter,
     OutputError,
     RunCache,
+    SceneObject,
     frame_filename,
+    frame_range,
     open_cache,
 )
 
@@ -229,8 +231,14 @@ def test_refuses_run_json_without_frames(tmp_path):
 def test_force_replaces_earlier_run(tmp_path):
     run = tmp_path / "run"
     write_run(run, n_frames=5)
+    (run / "preview.mp4").write_bytes(b"the old run's video")
+    (run / "export").mkdir()
+    (run / "export" / "frame_000000.ply").write_bytes(b"old")
+    (run / "notes.txt").write_text("mine")
     w = FrameWriter(run, "[new]\n", fps=60, force=True)
     assert os.listdir(run / "frames") == []  # old frames gone
+    # ... and what was made from them; the user's own files stay.
+    assert sorted(os.listdir(run)) == ["frames", "notes.txt", "run.json", "scene.toml"]
     assert open_cache(run).scene_toml == "[new]\n"
     w.write_frame(0.0, make_arrays(n=2))
     cache = open_cache(run)
@@ -436,3 +444,66 @@ def test_negative_and_out_of_range_indexing(tmp_path):
         cache[-4]
     with pytest.raises(TypeError):
         cache[0:2]
+
+
+@pytest.mark.parametrize(
+    ("spec", "want"),
+    [(None, range(10)), ("", range(10)), ("7", range(7, 8)), ("2-5", range(2, 6)),
+     ("3-", range(3, 10)), ("-4", range(0, 5)), (" 1 - 2 ", range(1, 3))],
+)  # fmt: skip
+def test_frame_range(spec, want):
+    assert frame_range(spec, 10) == want
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [("x", "expected N, A-B"), ("-", "expected N, A-B"), ("1:3", "expected N, A-B"),
+     ("5-2", "first frame is after the last"), ("10", "holds frames 0-9"),
+     ("3-12", "holds frames 0-9"), ("12-", "holds frames 0-9")],
+)  # fmt: skip
+def test_frame_range_refuses(spec, message):
+    with pytest.raises(ValueError, match=message):
+        frame_range(spec, 10)
+    with pytest.raises(ValueError, match="no frames"):
+        frame_range(None, 0)
+
+
+def test_objects_round_trip(tmp_path):
+    import trimesh
+
+    box = trimesh.creation.box(extents=(0.1, 0.2, 0.3))
+    cup = trimesh.creation.cylinder(radius=0.03, height=0.05)
+    objects = [
+        SceneObject("cup", "models/my cup.obj", "glass", cup.vertices, cup.faces),
+        SceneObject("table", "plane", "wood", box.vertices, box.faces),
+    ]
+    w = FrameWriter(tmp_path / "run", SCENE, fps=30)
+    w.write_objects(objects)
+    w.write_frame(0.0, make_arrays())
+    w.finish("finished")
+    back = open_cache(tmp_path / "run").objects()
+    assert [(o.name, o.model, o.material) for o in back] == [
+        ("cup", "models/my cup.obj", "glass"),
+        ("table", "plane", "wood"),
+    ]
+    for a, b in zip(objects, back, strict=True):
+        np.testing.assert_allclose(b.vertices, a.vertices, rtol=0, atol=1e-7)  # float32
+        np.testing.assert_array_equal(b.faces, a.faces)
+    # A run replaced with --force loses the old objects with its frames.
+    FrameWriter(tmp_path / "run", SCENE, fps=30, force=True).finish("cancelled")
+    assert open_cache(tmp_path / "run").objects() == []
+
+
+def test_objects_are_checked(tmp_path):
+    v, f = np.zeros((3, 3)), np.array([[0, 1, 2]])
+    with pytest.raises(ValueError, match="identifier"):
+        SceneObject("../cup", "x", "glass", v, f)
+    with pytest.raises(ValueError, match="material"):
+        SceneObject("cup", "x", "chocolate", v, f)
+    w = FrameWriter(tmp_path / "run", SCENE, fps=30)
+    with pytest.raises(ValueError, match="unique"):
+        w.write_objects([SceneObject("cup", "x", "glass", v, f)] * 2)
+    w.write_objects([SceneObject("cup", "x", "glass", v, f)])
+    (tmp_path / "run" / "objects" / "cup.ply").write_bytes(b"ply\nnot really")
+    with pytest.raises(OutputError, match="cannot read the objects"):
+        open_cache(tmp_path / "run").objects()

@@ -46,6 +46,21 @@ def test_run_writes_frames_and_prints_summary(tmp_path, capsys):
     assert len(cache) == 3
     assert cache.info["status"] == "finished"
     assert "particle_spacing = 0.02" in (tmp_path / "run" / "scene.toml").read_text()
+    # It ends with a preview video of the whole run, one picture per frame.
+    import imageio.v3 as iio
+
+    preview = tmp_path / "run" / "preview.mp4"
+    assert f"preview       {preview}" in out
+    assert len(list(iio.imiter(preview, plugin="FFMPEG"))) == 3
+    assert tuple(iio.immeta(preview, plugin="FFMPEG")["size"]) == (640, 360)
+
+
+def test_run_without_preview(tmp_path, capsys):
+    scene = write(tmp_path, TINY.format(duration=0.1))
+    run = tmp_path / "run"
+    assert main(["run", str(scene), "--out", str(run), "--quiet", "--no-preview"]) == 0
+    assert "preview.mp4" not in capsys.readouterr().out
+    assert not (run / "preview.mp4").exists()
 
 
 BAD = {

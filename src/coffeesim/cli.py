@@ -1,4 +1,4 @@
-"""The command line: ``coffeesim run``, ``coffeesim presets``, ``coffeesim schema``.
+"""The command line: ``coffeesim run``, ``render``, ``export``, ``presets``, ``schema``.
 
 Exit codes: 0 done, 2 bad input (scene, output folder, a scene too large for this machine),
 3 the simulation blew up (frames kept), 4 frames could no longer be written, e.g. a full disk
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import signal
 import sys
 from pathlib import Path
@@ -122,7 +123,32 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"coffeesim: stopped by Ctrl-C; {summary.frames} frames kept in {out}")
         code = EXIT_INTERRUPTED
     _print_summary(summary, out)
+    if not args.no_preview and summary.frames >= 2 and code == 0:
+        code = _preview(out, args.quiet)
     return code
+
+
+PREVIEW_SIZE = (640, 360)
+"""Pixels of the preview video ``coffeesim run`` ends with: small, so it costs seconds."""
+
+
+def _preview(out: Path, quiet: bool) -> int:
+    """Render DIR/preview.mp4 after a run; a failure here is a warning, the frames stand."""
+    from .render import RenderError
+
+    try:
+        (path,) = _render(
+            out, out / "preview.mp4", None, PREVIEW_SIZE, "three-quarter", "particles", None,
+            quiet, desc="preview",
+        )  # fmt: skip
+    except RenderError as exc:
+        print(f"coffeesim: warning: no preview video: {exc}", file=sys.stderr)
+        return 0
+    except KeyboardInterrupt:
+        print("coffeesim: preview interrupted; the frames are kept", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"preview       {path} (coffeesim render {out} for more)")
+    return 0
 
 
 def _print_summary(s, out: Path) -> None:
@@ -193,6 +219,116 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .export import FORMATS, ExportError, export_run
+    from .sim.cache import OutputError
+
+    bars = []
+
+    def progress(done: int, total: int) -> None:
+        if not bars:
+            bars.append(
+                tqdm(total=total, unit="frame", desc="export", disable=args.quiet, file=sys.stderr)
+            )
+        bars[0].update(done - bars[0].n)
+
+    try:
+        result = export_run(
+            args.run_dir,
+            args.out,
+            args.format or [],
+            frames=args.frames,
+            progress=progress,
+            force=args.force,
+        )
+    except ExportError as exc:
+        _error(str(exc))
+        return EXIT_BAD_INPUT
+    except OutputError as exc:
+        _error(f"{exc}; nothing of this export was kept")
+        return EXIT_OUTPUT_FAILED
+    except KeyboardInterrupt:
+        print("coffeesim: export interrupted; nothing of it was kept", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        for bar in bars:
+            bar.close()
+    r = result.frames
+    per_frame = result.seconds_per_frame()
+    print(f"coffeesim: exported frames {r.start}-{r[-1]} ({len(r)}) to {result.out_dir}")
+    for name in result.formats:
+        ext = FORMATS[name][0]
+        series = " + vtk/particles.pvd" if name == "vtk" else ""
+        print(
+            f"  {name:12} {name}/frame_NNNNNN.{ext}{series}  "
+            f"({per_frame[name] * 1e3:.1f} ms/frame; {FORMATS[name][1]})"
+        )
+    if result.objects:
+        print(f"  {'objects':12} " + ", ".join(f"objects/{p.name}" for p in result.objects))
+    return 0
+
+
+def _size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
+    if m is None:
+        raise argparse.ArgumentTypeError(
+            f"expected WIDTHxHEIGHT in pixels, e.g. 1280x720 (got {text!r})"
+        )
+    return int(m.group(1)), int(m.group(2))
+
+
+def _render(run_dir, out, frames, size, camera, view, fps, quiet, desc="render") -> list[Path]:
+    """render_run with a progress bar; RenderError and OutputError propagate."""
+    from tqdm import tqdm
+
+    from .render import render_run
+
+    bars = []
+
+    def progress(done: int, total: int) -> None:
+        if not bars:
+            bars.append(tqdm(total=total, unit="frame", desc=desc, disable=quiet, file=sys.stderr))
+        bars[0].update(done - bars[0].n)
+
+    try:
+        return render_run(
+            run_dir, out, frames=frames, size=size, camera=camera, view=view, fps=fps,
+            progress=progress,
+        )  # fmt: skip
+    finally:
+        for bar in bars:
+            bar.close()
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from .render import RenderError
+    from .sim.cache import OutputError, frame_range, open_cache
+
+    run_dir = Path(args.run_dir)
+    out = Path(args.out) if args.out else run_dir / "render.mp4"
+    try:
+        count = len(open_cache(run_dir))
+        frames = frame_range(args.frames, count)
+    except (OutputError, ValueError) as exc:
+        _error(f"{run_dir}: {exc}" if isinstance(exc, ValueError) else str(exc))
+        return EXIT_BAD_INPUT
+    try:
+        written = _render(
+            run_dir, out, frames, args.size, args.camera, args.view, args.fps, args.quiet
+        )
+    except RenderError as exc:
+        _error(str(exc))
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("coffeesim: render interrupted; no partial file was kept", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    where = written[0] if len(written) == 1 else f"{len(written)} stills in {written[0].parent}"
+    print(f"coffeesim: rendered frames {frames.start}-{frames[-1]} ({len(frames)}) to {where}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="coffeesim", description="SPH liquid simulator: coffee, espresso, milk, water."
@@ -207,6 +343,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="continue the stopped or killed run in DIR from its last complete frame",
     )
+    run.add_argument(
+        "--no-preview", action="store_true", help="skip the preview video (DIR/preview.mp4)"
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
     presets = sub.add_parser(
@@ -215,6 +354,47 @@ def build_parser() -> argparse.ArgumentParser:
     presets.set_defaults(func=cmd_presets)
     schema = sub.add_parser("schema", help="print the JSON schema of scene files")
     schema.set_defaults(func=cmd_schema)
+    export = sub.add_parser(
+        "export", help="write a run's frames as PLY / VTK particles or surface meshes"
+    )
+    export.add_argument("run_dir", metavar="DIR", help="run folder (from coffeesim run)")
+    export.add_argument(
+        "--format",
+        action="append",
+        metavar="FMT",
+        help="ply (particles), vtk (particles, .vtp + .pvd), obj or surface-ply (surface "
+        "meshes); repeat or comma-separate for several",
+    )
+    export.add_argument("--out", help="output folder (default: DIR/export)")
+    export.add_argument(
+        "--frames", metavar="A-B", help="frames A to B inclusive (also N, A- or -B); default: all"
+    )
+    export.add_argument("--force", action="store_true", help="replace an earlier export there")
+    export.add_argument("--quiet", action="store_true", help="no progress bar")
+    export.set_defaults(func=cmd_export)
+    from .render.cameras import CAMERAS, VIEWS
+
+    render = sub.add_parser("render", help="render a run as an MP4 video, a GIF or PNG stills")
+    render.add_argument("run_dir", metavar="DIR", help="run folder (from coffeesim run)")
+    render.add_argument(
+        "--out",
+        help="NAME.mp4, NAME.gif, a folder for PNG stills, or NAME.png (default: DIR/render.mp4)",
+    )
+    render.add_argument(
+        "--frames", metavar="A-B", help="frames A to B inclusive (also N, A- or -B); default: all"
+    )
+    render.add_argument("--camera", choices=CAMERAS, default="three-quarter", help="camera preset")
+    render.add_argument(
+        "--view", choices=VIEWS, default="particles", help="liquid as particles or its surface"
+    )
+    render.add_argument(
+        "--size", type=_size, default=(1280, 720), metavar="WxH", help="pixels (default 1280x720)"
+    )
+    render.add_argument(
+        "--fps", type=float, help="playback frames per second (default: the run's, real time)"
+    )
+    render.add_argument("--quiet", action="store_true", help="no progress bar")
+    render.set_defaults(func=cmd_render)
     return parser
 
 

@@ -386,6 +386,11 @@ class _PlacedModel(_Model):
         description="Friction as a multiple of the liquid's viscosity "
         "(dimensionless; 0 = free slip).",
     )
+    material: Literal["auto", "ceramic", "glass", "metal", "plastic"] = Field(
+        "auto",
+        description='How the model looks in renders; "auto": the built-in glass is glass, '
+        "other cups ceramic, machines metal.",
+    )
 
     @field_validator("model", check_fields=False)
     @classmethod

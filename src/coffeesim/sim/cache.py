@@ -7,6 +7,10 @@ Layout of a run folder::
       run.json            format, version, fps, frame count, particle count, timings, status,
                           message and any extra summary fields of the simulation
       frames/000000.npz   one file per frame, six-digit zero-padded index starting at 0
+      objects/            the scene's solids as the run placed them, written once at the start:
+                          objects.json (name, model, material and file of each) and one binary
+                          PLY surface mesh per solid (cup.ply, machine.ply, table.ply, tank.ply),
+                          in m, scene coordinates, y up
 
 Every file is written atomically (a temporary file in the same folder, then ``os.replace``), so
 a crash or Ctrl-C never leaves a half-written frame or ``run.json``. Frame files are plain ``.npz``
@@ -21,7 +25,8 @@ may also carry a checkpoint, the simulation's exact state (entries named ``state
 stored with their own dtype, float64 included), from which ``--resume`` continues a run.
 
 The writer is used by the simulation; everything else (exporters, renderer, GUI, CLI summary)
-only reads, through :func:`open_cache`.
+only reads, through :func:`open_cache`, so a run folder can be rendered and exported without the
+scene's model files.
 """
 
 from __future__ import annotations
@@ -53,7 +58,9 @@ __all__ = [
     "FrameWriter",
     "OutputError",
     "RunCache",
+    "SceneObject",
     "frame_filename",
+    "frame_range",
     "open_cache",
 ]
 
@@ -63,6 +70,12 @@ FORMAT_VERSION = 1
 SCENE_FILE = "scene.toml"
 RUN_FILE = "run.json"
 FRAMES_DIR = "frames"
+OBJECTS_DIR = "objects"
+OBJECTS_FILE = "objects.json"
+MATERIALS = ("ceramic", "glass", "metal", "plastic", "wood")
+DERIVED = ("preview.mp4", "render.mp4", "export")
+"""What coffeesim makes from a run inside its folder by default (the preview video, the
+render, the exports): replaced runs lose these too, so none of them shows another run."""
 
 STATUSES = ("running", "finished", "cancelled", "failed")
 _FINAL_STATUSES = STATUSES[1:]
@@ -192,6 +205,35 @@ def _count_contiguous(indices: set[int]) -> int:
     return n
 
 
+@dataclass(frozen=True, eq=False)
+class SceneObject:
+    """A solid of the scene as a run placed it: what the renderer draws and exports carry."""
+
+    name: str  # "cup", "machine", "table", "tank": also its file name in objects/
+    model: str  # the scene's model value ("espresso-cup", "models/tumbler.obj", "box", ...)
+    material: str  # one of MATERIALS: how it looks
+    vertices: np.ndarray  # m, (v, 3), scene coordinates (stored as float32: 0.1 µm at 1 m)
+    faces: np.ndarray  # (f, 3) int64 triangle vertex indices
+
+    def __post_init__(self) -> None:
+        if not _ENTRY_NAME_RE.match(self.name):
+            raise ValueError(f"object name {self.name!r} must be a Python identifier")
+        if self.material not in MATERIALS:
+            raise ValueError(f"object material must be one of {', '.join(MATERIALS)}")
+
+    def to_trimesh(self):
+        import trimesh
+
+        return trimesh.Trimesh(self.vertices, self.faces, process=False)
+
+
+def _ply_bytes(obj: SceneObject) -> bytes:
+    import trimesh
+
+    mesh = trimesh.Trimesh(obj.vertices, obj.faces, process=False)
+    return trimesh.exchange.ply.export_ply(mesh, encoding="binary")
+
+
 class FrameWriter:
     """Writes one run folder: ``scene.toml``, ``run.json`` and ``frames/NNNNNN.npz``.
 
@@ -309,8 +351,15 @@ class FrameWriter:
                 "run; use --force to replace them (or choose another --out)"
             )
         try:
-            if self._frames_dir.is_dir():
-                shutil.rmtree(self._frames_dir)
+            for folder in (self._frames_dir, self.path / OBJECTS_DIR):
+                if folder.is_dir():
+                    shutil.rmtree(folder)
+            for name in DERIVED:
+                old = self.path / name
+                if old.is_dir():
+                    shutil.rmtree(old)
+                elif old.exists():
+                    old.unlink()
             if has_run:
                 self._run_file.unlink()
         except OSError as exc:
@@ -399,6 +448,26 @@ class FrameWriter:
         self._merge(fields)
         self._stamp_wall()
         _write_json(self._run_file, self._info)
+
+    def write_objects(self, objects: list[SceneObject]) -> None:
+        """Store the scene's solids in ``objects/`` (each file atomically, the index last)."""
+        folder = self.path / OBJECTS_DIR
+        names = [o.name for o in objects]
+        if len(set(names)) != len(names):
+            raise ValueError(f"object names must be unique, got {names}")
+        try:
+            folder.mkdir(exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot write to {folder}: {_reason(exc)}") from exc
+        index = []
+        for obj in objects:
+            payload = _ply_bytes(obj)
+            _atomic_write(folder / f"{obj.name}.ply", lambda fh, b=payload: fh.write(b))
+            index.append(
+                {"name": obj.name, "model": obj.model, "material": obj.material,
+                 "file": f"{obj.name}.ply"}
+            )  # fmt: skip
+        _write_json(folder / OBJECTS_FILE, {"objects": index})
 
     def finish(self, status: str, message: str = "", **fields: Any) -> None:
         """Record the final ``status`` ("finished", "cancelled" or "failed"), a message and any
@@ -582,6 +651,32 @@ class RunCache:
             raise OutputError(f"frame {path} holds no checkpoint to resume from")
         return state
 
+    def objects(self) -> list[SceneObject]:
+        """The scene's solids the run stored (cup, machine, table, tank); [] for a run made
+        before objects were stored. OutputError if the stored ones cannot be read."""
+        folder = self.path / OBJECTS_DIR
+        index_file = folder / OBJECTS_FILE
+        if not index_file.is_file():
+            return []
+        import trimesh
+
+        try:
+            entries = json.loads(index_file.read_text(encoding="utf-8"))["objects"]
+            out = []
+            for e in entries:
+                path = folder / Path(e["file"]).name  # never outside objects/
+                mesh = trimesh.load(path, file_type="ply", process=False, force="mesh")
+                out.append(
+                    SceneObject(
+                        str(e["name"]), str(e["model"]), str(e["material"]),
+                        np.asarray(mesh.vertices, dtype=np.float64),
+                        np.asarray(mesh.faces, dtype=np.int64),
+                    )
+                )  # fmt: skip
+        except Exception as exc:  # trimesh's parsers raise many kinds on a damaged file
+            raise OutputError(f"cannot read the objects in {folder}: {_reason(exc)}") from exc
+        return out
+
     def times(self) -> np.ndarray:
         """Frame times [s], float64, one per frame (reads only the 'time' entry of each file)."""
         n = len(self)
@@ -597,6 +692,34 @@ class RunCache:
 
     def __repr__(self) -> str:
         return f"RunCache({str(self.path)!r}, frames={len(self)}, status={self.status!r})"
+
+
+def frame_range(spec: str | None, count: int) -> range:
+    """The frame indices a user's ``--frames`` text names in a run of ``count`` frames:
+    ``"7"`` one frame, ``"10-50"`` both ends included, ``"10-"`` to the last, ``"-50"`` from the
+    first; None or ``""`` all. ValueError with a one-line reason for anything else or for
+    frames the run does not hold."""
+    if spec is None or not spec.strip():
+        if count == 0:
+            raise ValueError("the run holds no frames yet")
+        return range(count)
+    text = spec.strip()
+    m = re.fullmatch(r"(\d*)\s*-\s*(\d*)|(\d+)", text)
+    if m is None or text == "-":
+        raise ValueError(
+            f"frames {spec!r}: expected N, A-B, A- or -B with frame numbers (e.g. 0-120)"
+        )
+    if m.group(3) is not None:
+        first = last = int(m.group(3))
+    else:
+        first = int(m.group(1)) if m.group(1) else 0
+        last = int(m.group(2)) if m.group(2) else count - 1
+    if max(first, last) >= count:
+        held = f"frames 0-{count - 1}" if count else "no frames yet"
+        raise ValueError(f"frames {spec!r}: the run holds {held}")
+    if first > last:
+        raise ValueError(f"frames {spec!r}: the first frame is after the last")
+    return range(first, last + 1)
 
 
 def open_cache(path: str | Path) -> RunCache:

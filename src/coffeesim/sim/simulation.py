@@ -40,7 +40,7 @@ from ..sph.solver import FluidParameters, SafetyNet, Solver, StepInfo
 from ..sph.state import ParticleState
 from ..sph.wcsph import WCSPH
 from .cache import FrameWriter, OutputError, open_cache
-from .world import World, WorldError, build_world
+from .world import World, WorldError, build_world, scene_objects
 
 SOLVERS: dict[str, type[Solver]] = {"dfsph": DFSPH, "wcsph": WCSPH, "classic": Classic}
 
@@ -817,6 +817,7 @@ class Simulation:
             writer = FrameWriter.resume(out)
         else:
             writer = FrameWriter(out, scene_to_toml(self.scene), sim.fps, force=force or resume)
+            writer.write_objects(scene_objects(self.scene, self.world))
         summary = self.summary
         writer.update(particle_count=len(self.state), summary=summary.to_dict())
         frame_dt = 1.0 / sim.fps

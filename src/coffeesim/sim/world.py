@@ -18,6 +18,7 @@ import trimesh
 from ..geometry.cups import CUP_NAMES, builtin_cup
 from ..geometry.machines import MACHINE_NAMES, MachineModel, Nozzle, builtin_machine
 from ..geometry.meshes import (
+    MESH_SUFFIXES,
     MeshError,
     check_size,
     container_capacity,
@@ -26,9 +27,7 @@ from ..geometry.meshes import (
     place,
 )
 from ..scene import Scene
-
-MODEL_EXTENSIONS = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
-"""File types looked for when a model is given by bare name."""
+from .cache import SceneObject
 
 CUP_EXTENT = (0.01, 1.0)
 """Smallest and largest extent [m] a cup may have: outside it, a model is in the wrong unit."""
@@ -50,6 +49,7 @@ class PlacedObject:
     restitution: float
     friction: float
     capacity_ml: float | None = None  # cups: liquid held brim-full
+    material: str = "ceramic"  # how it looks: a cache.MATERIALS name
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ def resolve_model_path(model: str, scene: Scene, base_dir: Path) -> Path:
         return path
     assets = Path(scene.assets.dir).expanduser()
     assets = assets if assets.is_absolute() else base_dir / assets
-    for ext in MODEL_EXTENSIONS:
+    for ext in MESH_SUFFIXES:  # the types load_mesh reads
         candidate = assets / f"{model}{ext}"
         if candidate.is_file():
             return candidate
@@ -115,7 +115,8 @@ def _machine(scene: Scene, base: Path):
         mesh = _user_model("machine", s, scene, base, position, MACHINE_EXTENT)
         closed, nozzles = is_closed(mesh), ()
         platform = np.asarray(position, dtype=np.float64)
-    obj = PlacedObject("machine", s.model, mesh, closed, s.restitution, s.friction)
+    material = "metal" if s.material == "auto" else s.material
+    obj = PlacedObject("machine", s.model, mesh, closed, s.restitution, s.friction, None, material)
     return obj, tuple(nozzles), platform
 
 
@@ -133,7 +134,45 @@ def _cup(scene: Scene, base: Path, platform: np.ndarray) -> PlacedObject | None:
         mesh = _user_model("cup", s, scene, base, position, CUP_EXTENT)
         closed = is_closed(mesh)
         capacity = container_capacity(mesh) * 1e6
-    return PlacedObject("cup", s.model, mesh, closed, s.restitution, s.friction, capacity)
+    material = s.material
+    if material == "auto":
+        material = "glass" if s.model == "glass" else "ceramic"
+    return PlacedObject("cup", s.model, mesh, closed, s.restitution, s.friction, capacity, material)
+
+
+TABLE_THICKNESS = 0.02
+"""Thickness [m] of the table top drawn and exported (the simulation's table is a plane)."""
+
+
+def scene_objects(scene: Scene, world: World) -> list[SceneObject]:
+    """Every solid of the scene as a surface mesh [m], for the run folder's objects/: the
+    cup and machine as placed, the table top (a slab under y = 0) and the tank (its walls as
+    an open or closed box surface)."""
+    out = [
+        SceneObject(o.role, o.model, o.material, np.asarray(o.mesh.vertices, dtype=np.float64),
+                    np.asarray(o.mesh.faces, dtype=np.int64))
+        for o in world.objects
+    ]  # fmt: skip
+    if scene.table.enabled:
+        sx, sz = scene.table.size
+        slab = trimesh.creation.box(
+            extents=(sx, TABLE_THICKNESS, sz),
+            transform=trimesh.transformations.translation_matrix((0, -TABLE_THICKNESS / 2, 0)),
+        )
+        out.append(SceneObject("table", "plane", "wood", slab.vertices, slab.faces))
+    tank = scene.tank
+    if tank is not None:
+        lo, hi = np.asarray(tank.min), np.asarray(tank.max)
+        box = trimesh.creation.box(
+            extents=hi - lo,
+            transform=trimesh.transformations.translation_matrix((lo + hi) / 2),
+        )
+        faces = box.faces
+        if tank.open_top:
+            top = box.vertices[faces].min(axis=1)[:, 1] > hi[1] - 1e-9 * max(1.0, abs(hi[1]))
+            faces = faces[~top]
+        out.append(SceneObject("tank", "box", "glass", box.vertices, faces))
+    return out
 
 
 __all__ = [
@@ -142,4 +181,5 @@ __all__ = [
     "WorldError",
     "build_world",
     "resolve_model_path",
+    "scene_objects",
 ]

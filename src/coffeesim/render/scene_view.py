@@ -1,0 +1,234 @@
+"""The one 3D view of a scene: its solids in their materials, the liquid as shaded particles or
+as its reconstructed surface in the liquid's own colour, a time label and camera presets.
+
+The same class draws offscreen images for ``coffeesim render`` (a ``pyvista.Plotter`` with
+``off_screen=True``) and, given the window's ``pyvistaqt`` interactor as its plotter, the GUI's
+viewport. It only draws what it is given: frames and solids come from the run folder
+(``coffeesim.sim.cache``), so it never needs the simulation.
+
+Colours: frames carry linear RGB; VTK shades in display values, so they are sRGB-encoded here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pyvista as pv
+
+from ..colors import linear_to_srgb8
+from ..sim.cache import SceneObject
+from .cameras import CAMERAS, VIEW_ANGLE, VIEWS
+
+# How each material looks under the default light kit: a diffuse colour (sRGB), how shiny it is
+# and how transparent. Glass is mostly transparent with a strong, tight highlight; glazed
+# ceramic is off-white with a soft sheen; brushed steel is grey and broadly specular.
+LOOKS: dict[str, dict] = {
+    "ceramic": dict(color=(0.93, 0.92, 0.89), ambient=0.30, diffuse=0.85, specular=0.35,
+                    specular_power=40.0, opacity=1.0),
+    "glass": dict(color=(0.80, 0.88, 0.93), ambient=0.10, diffuse=0.35, specular=0.9,
+                  specular_power=120.0, opacity=0.22),
+    "metal": dict(color=(0.72, 0.73, 0.75), ambient=0.20, diffuse=0.60, specular=0.70,
+                  specular_power=50.0, opacity=1.0),
+    "plastic": dict(color=(0.13, 0.13, 0.14), ambient=0.20, diffuse=0.80, specular=0.30,
+                    specular_power=20.0, opacity=1.0),
+    "wood": dict(color=(0.52, 0.36, 0.22), ambient=0.25, diffuse=0.80, specular=0.08,
+                 specular_power=10.0, opacity=1.0),
+}  # fmt: skip
+
+LIQUID_LOOK = dict(ambient=0.25, diffuse=0.75, specular=0.55, specular_power=45.0)
+
+PARTICLE_SIZE = 1.15
+"""Drawn sphere diameter as a multiple of the particle spacing: a particle stands for s³ of
+liquid, whose equal-volume sphere is 1.24 s across; slightly less keeps single drops legible."""
+
+
+def _polydata(obj: SceneObject) -> pv.PolyData:
+    faces = np.hstack([np.full((len(obj.faces), 1), 3, dtype=np.int64), obj.faces]).ravel()
+    return pv.PolyData(np.asarray(obj.vertices, dtype=np.float64), faces)
+
+
+def _union(boxes: Sequence[np.ndarray]) -> np.ndarray | None:
+    boxes = [b for b in boxes if b is not None]
+    if not boxes:
+        return None
+    stacked = np.stack(boxes)
+    return np.stack([stacked[:, 0].min(axis=0), stacked[:, 1].max(axis=0)])
+
+
+def bounds_of(points: np.ndarray, stray: float = 0.01) -> np.ndarray | None:
+    """Axis-aligned box [[lo], [hi]] [m] of points (n, 3) leaving out the outermost `stray`
+    fraction on each axis (a few splashed drops should not zoom the camera out); None for no
+    points."""
+    if len(points) == 0:
+        return None
+    p = np.asarray(points, dtype=np.float64)
+    q = stray if len(p) * stray >= 2 else 0.0
+    return np.quantile(p, [q, 1.0 - q], axis=0)
+
+
+class SceneView:
+    """A PyVista view of one run: call :meth:`show_objects` once, then :meth:`show_frame` per
+    frame, :meth:`set_camera` for a preset, and :meth:`image` for the picture.
+
+    plotter: an existing ``pyvista.Plotter`` (the GUI's interactor); default an offscreen one of
+    ``size`` (width, height) pixels.
+    """
+
+    def __init__(self, plotter: pv.Plotter | None = None, size: tuple[int, int] = (1280, 720)):
+        self.plotter = plotter or pv.Plotter(off_screen=True, window_size=list(size))
+        self.plotter.set_background("#c9c4bc", top="#f6f4f0")
+        # Software EGL has no FXAA; 4× multisampling smooths edges for about 1.5× the cost.
+        self.plotter.enable_anti_aliasing("msaa", multi_samples=4)
+        self.objects: list[SceneObject] = []
+        self.spacing = 0.0
+        self.scene_box: np.ndarray | None = None  # what the "scene" presets frame, [[lo],[hi]] m
+        self._liquid_actor = None
+        self._camera = "three-quarter"
+
+    # -- content ------------------------------------------------------------------------------
+    def show_objects(self, objects: Sequence[SceneObject], spacing: float) -> None:
+        """Draw the run's solids (replacing earlier ones); spacing [m] sizes the particles."""
+        for obj in self.objects:
+            self.plotter.remove_actor(f"object:{obj.name}")
+        self.objects = list(objects)
+        self.spacing = float(spacing)
+        for obj in self.objects:
+            look = LOOKS[obj.material]
+            self.plotter.add_mesh(
+                _polydata(obj), name=f"object:{obj.name}", smooth_shading=True,
+                split_sharp_edges=True, feature_angle=40.0, **look,
+            )  # fmt: skip
+        if any(LOOKS[o.material]["opacity"] < 1.0 for o in self.objects):
+            # Transparent glass in front of liquid needs order-independent blending.
+            self.plotter.enable_depth_peeling(number_of_peels=4)
+
+    def object_box(self, name: str) -> np.ndarray | None:
+        for obj in self.objects:
+            if obj.name == name:
+                return bounds_of(obj.vertices)
+        return None
+
+    def frame_scene(self, liquid_boxes: Sequence[np.ndarray | None] = ()) -> None:
+        """Set what the whole-scene presets frame: the cup, the tank and the given liquid
+        bounds; the machine only when there is nothing else (it is context, not the subject)."""
+        box = _union([self.object_box("cup"), self.object_box("tank"), *liquid_boxes])
+        if box is None:
+            box = _union([self.object_box("machine")])
+        if box is None:
+            box = np.array([[-0.05, 0.0, -0.05], [0.05, 0.1, 0.05]])
+        self.scene_box = box
+
+    def show_frame(
+        self,
+        positions: np.ndarray,
+        colors: np.ndarray,
+        view: str = "particles",
+        time: float | None = None,
+        surface=None,
+    ) -> None:
+        """Draw the liquid of one frame: positions [m] (n, 3), linear RGB colours (n, 3).
+
+        view "particles" draws shaded spheres of the spacing's size; "surface" draws the mesh
+        given as ``surface`` (a trimesh.Trimesh reconstructed from these particles), coloured
+        per vertex by the nearest particles' colour.
+        """
+        if view not in VIEWS:
+            raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
+        self.plotter.remove_actor("liquid")
+        self._liquid_actor = None
+        if view == "particles" and len(positions):
+            cloud = pv.PolyData(np.asarray(positions, dtype=np.float32))
+            cloud["rgb"] = linear_to_srgb8(colors)
+            self._liquid_actor = self.plotter.add_mesh(
+                cloud, name="liquid", scalars="rgb", rgb=True, render_points_as_spheres=True,
+                point_size=self._point_size(), **LIQUID_LOOK,
+            )  # fmt: skip
+        elif view == "surface" and surface is not None and len(surface.faces):
+            mesh = pv.wrap(surface)
+            mesh["rgb"] = linear_to_srgb8(_vertex_colors(surface.vertices, positions, colors))
+            self.plotter.add_mesh(
+                mesh, name="liquid", scalars="rgb", rgb=True, smooth_shading=True, **LIQUID_LOOK
+            )
+        if time is not None:
+            self.plotter.add_text(
+                f"t = {time:.2f} s", position=(12, 10), font_size=12, color="#3a3530",
+                name="time",
+            )  # fmt: skip
+
+    # -- camera -------------------------------------------------------------------------------
+    def set_camera(self, name: str) -> None:
+        """Look from a preset of CAMERAS at its target (call frame_scene first)."""
+        if name not in CAMERAS:
+            raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {name!r}")
+        preset = CAMERAS[name]
+        if self.scene_box is None:
+            self.frame_scene()
+        box = self.scene_box
+        if preset.target == "cup":
+            box = self.object_box("cup")
+            if box is None:
+                box = self.scene_box
+        centre = box.mean(axis=0)
+        radius = max(0.5 * float(np.linalg.norm(box[1] - box[0])), 1e-3)
+        d = np.asarray(preset.direction, dtype=np.float64)
+        d /= np.linalg.norm(d)
+        # The distance at which a sphere of that radius just fills the vertical field of view.
+        dist = preset.margin * radius / math.sin(math.radians(VIEW_ANGLE / 2))
+        cam = self.plotter.camera
+        cam.view_angle = VIEW_ANGLE
+        cam.focal_point = tuple(centre)
+        cam.position = tuple(centre + dist * d)
+        cam.up = preset.up
+        self.plotter.reset_camera_clipping_range()
+        if name == "top":
+            # From above, a machine hides the cup: start the view just above the cup's rim
+            # (or the framed box), so what is higher (group head, spouts) is cut away.
+            cup = self.object_box("cup")
+            ceiling = cup[1][1] + 0.25 * (cup[1][1] - cup[0][1]) if cup is not None else box[1][1]
+            near = max(1e-4, cam.position[1] - max(ceiling, centre[1] + 1e-3))
+            cam.clipping_range = (near, cam.clipping_range[1])
+        self._camera = name
+        if self._liquid_actor is not None:
+            self._liquid_actor.prop.point_size = self._point_size()
+
+    def _point_size(self) -> float:
+        """Sphere diameter in pixels for a particle at the focal distance."""
+        cam = self.plotter.camera
+        dist = float(np.linalg.norm(np.subtract(cam.position, cam.focal_point)))
+        height = float(self.plotter.window_size[1])
+        px_per_m = height / (2.0 * dist * math.tan(math.radians(cam.view_angle) / 2))
+        return max(2.0, PARTICLE_SIZE * self.spacing * px_per_m)
+
+    # -- output -------------------------------------------------------------------------------
+    def image(self) -> np.ndarray:
+        """The current picture, (height, width, 3) uint8 sRGB."""
+        self.plotter.render()
+        return np.asarray(self.plotter.screenshot(return_img=True))
+
+    def world_to_pixel(self, point) -> tuple[int, int]:
+        """Pixel (column, row from the top) where a point [m] appears in :meth:`image`."""
+        ren = self.plotter.renderer
+        ren.SetWorldPoint(*map(float, point), 1.0)
+        ren.WorldToDisplay()
+        x, y, _ = ren.GetDisplayPoint()
+        height = self.plotter.window_size[1]
+        return round(x), round(height - 1 - y)
+
+    def close(self) -> None:
+        self.plotter.close()
+
+
+def _vertex_colors(vertices: np.ndarray, positions: np.ndarray, colors: np.ndarray) -> np.ndarray:
+    """Linear RGB per surface vertex: the mean colour of its 4 nearest particles (so a mix of
+    liquids shades smoothly instead of taking one particle's colour)."""
+    from scipy.spatial import cKDTree
+
+    k = min(4, len(positions))
+    _, idx = cKDTree(np.asarray(positions, dtype=np.float64)).query(vertices, k=k)
+    idx = idx.reshape(len(vertices), k)
+    return np.asarray(colors, dtype=np.float32)[idx].mean(axis=1)
+
+
+__all__ = ["LOOKS", "SceneView", "bounds_of"]

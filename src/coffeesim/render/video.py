@@ -1,0 +1,210 @@
+"""Render a run folder to a video (MP4, H.264 through imageio-ffmpeg's bundled ffmpeg), an
+animated GIF, or PNG stills, for the whole run or a frame range. A partial run (still running,
+cancelled, failed) renders the frames it has.
+
+Every output file is written to a temporary name beside it and renamed when complete, so an
+interrupted render never leaves a truncated video, nor replaces an earlier good one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..scene import SceneError, loads_scene
+from ..sim.cache import OutputError, RunCache, SceneObject, open_cache
+from .scene_view import CAMERAS, VIEWS, SceneView, bounds_of
+
+FORMATS = {".mp4": "mp4", ".gif": "gif", ".png": "png"}
+FOCUS_SAMPLES = 12
+"""Frames of the run read up front to find where the liquid goes, so the camera frames the
+whole pour."""
+
+
+class RenderError(ValueError):
+    """A render that cannot be made as asked (one line, names the run or the option)."""
+
+
+def output_format(output: str | Path) -> str:
+    """'mp4', 'gif' or 'png' from the output path: a .png name or a folder means PNG stills."""
+    p = Path(output)
+    if p.suffix.lower() in FORMATS:
+        return FORMATS[p.suffix.lower()]
+    if p.suffix == "" or p.is_dir():
+        return "png"
+    raise RenderError(
+        f"cannot render to {p}: the name must end in .mp4, .gif or .png, or be a folder for "
+        "PNG stills"
+    )
+
+
+def run_objects(cache: RunCache) -> list[SceneObject]:
+    """The solids stored with the run; for a run made before they were stored, rebuilt from
+    its scene (built-in models only: the user's files may be elsewhere by now)."""
+    objects = cache.objects()
+    if objects:
+        return objects
+    from ..sim.world import WorldError, build_world, scene_objects
+
+    scene = loads_scene(cache.scene_toml)
+    try:
+        return scene_objects(scene, build_world(scene, base_dir=cache.path))
+    except WorldError:
+        return []
+
+
+def render_run(
+    run_dir: str | Path,
+    output: str | Path,
+    *,
+    frames: range | None = None,
+    size: tuple[int, int] = (1280, 720),
+    camera: str = "three-quarter",
+    view: str = "particles",
+    fps: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Path]:
+    """Render frames of the run in run_dir to output and return the files written.
+
+    output: ``*.mp4``, ``*.gif``, a folder for stills named ``frame_000000.png`` by frame
+    index, or a ``NAME.png`` (one frame: that file; several: ``NAME_000000.png`` beside it).
+    frames: indices to render (default all the run has); size: (width, height) pixels;
+    camera: a CAMERAS preset; view: "particles" or "surface"; fps: playback rate (default the
+    run's frame rate, so the video plays in real time);
+    progress(done, total) is called after each frame.
+    """
+    fmt = output_format(output)
+    if camera not in CAMERAS:
+        raise RenderError(f"camera must be one of {', '.join(CAMERAS)} (got {camera!r})")
+    if view not in VIEWS:
+        raise RenderError(f"view must be one of {', '.join(VIEWS)} (got {view!r})")
+    width, height = (int(v) for v in size)
+    if not (16 <= width <= 7680 and 16 <= height <= 4320):
+        raise RenderError(f"size must be between 16x16 and 7680x4320 pixels (got {width}x{height})")
+    if fmt == "mp4" and (width % 2 or height % 2):
+        raise RenderError(f"an MP4's size must be even in both directions (got {width}x{height})")
+    try:
+        cache = open_cache(run_dir)
+        scene = loads_scene(cache.scene_toml)
+    except (OutputError, SceneError) as exc:
+        raise RenderError(str(exc)) from None
+    count = len(cache)
+    if count == 0:
+        raise RenderError(f"{cache.path} holds no frames yet: nothing to render")
+    indices = range(count) if frames is None else frames
+    if len(indices) == 0 or indices[0] < 0 or indices[-1] >= count:
+        raise RenderError(
+            f"frames {_describe(indices)} are not in the run: {cache.path} holds frames "
+            f"0-{count - 1}"
+        )
+    rate = float(fps) if fps is not None else cache.fps
+    if not rate > 0:
+        raise RenderError(f"fps must be positive (got {fps!r})")
+
+    spacing = scene.simulation.particle_spacing
+    objects = run_objects(cache)
+    view_ = SceneView(size=(width, height))
+    try:
+        view_.show_objects(objects, spacing)
+        # Framed on the whole run, so a still and the video of the same run match.
+        sample = np.unique(np.linspace(0, count - 1, FOCUS_SAMPLES).round().astype(int))
+        pooled = np.concatenate([cache[int(i)].positions for i in sample])
+        view_.frame_scene([bounds_of(pooled)])
+        view_.set_camera(camera)
+        solids = objects if view == "surface" else ()
+        images = (_picture(view_, cache, i, view, spacing, solids) for i in indices)
+        out = Path(output)
+        if fmt == "png":
+            return _write_pngs(images, indices, out, progress)
+        return [_write_animation(images, len(indices), out, fmt, rate, progress)]
+    finally:
+        view_.close()
+
+
+def _picture(view: SceneView, cache: RunCache, i: int, mode: str, spacing: float, solids):
+    frame = cache[i]
+    surface = None
+    if mode == "surface":
+        from ..export.surface import reconstruct_surface
+
+        surface = reconstruct_surface(frame.positions, spacing, solids=solids)
+    view.show_frame(frame.positions, frame.colors, mode, time=frame.time, surface=surface)
+    return view.image()
+
+
+def _describe(indices: range) -> str:
+    if len(indices) == 0:
+        return "(none)"
+    return f"{indices[0]}-{indices[-1]}"
+
+
+def _temporary(path: Path) -> Path:
+    return path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
+
+
+def _write_animation(images, total, out: Path, fmt: str, fps: float, progress) -> Path:
+    import imageio.v2 as imageio
+
+    _make_parent(out)
+    tmp = _temporary(out)
+    try:
+        if fmt == "mp4":
+            writer = imageio.get_writer(
+                tmp, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
+                quality=None, output_params=["-crf", "20", "-preset", "medium"],
+                macro_block_size=1, ffmpeg_log_level="error",
+            )  # fmt: skip
+        else:
+            # GIF frame durations are whole hundredths of a second; loop forever.
+            writer = imageio.get_writer(tmp, format="GIF", mode="I", duration=1.0 / fps, loop=0)
+        with writer:
+            for done, img in enumerate(images, 1):
+                writer.append_data(img)
+                if progress is not None:
+                    progress(done, total)
+        os.replace(tmp, out)
+    except OSError as exc:
+        raise RenderError(f"cannot write {out}: {exc.strerror or exc}") from None
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+    return out
+
+
+def _write_pngs(images, indices: range, out: Path, progress) -> list[Path]:
+    import imageio.v2 as imageio
+
+    named = out.suffix.lower() == ".png"
+    folder = out.parent if named else out
+    _make_parent(folder / "x")
+    written = []
+    for done, (i, img) in enumerate(zip(indices, images, strict=True), 1):
+        if named:
+            path = out if len(indices) == 1 else folder / f"{out.stem}_{i:06d}.png"
+        else:
+            path = folder / f"frame_{i:06d}.png"
+        tmp = _temporary(path)
+        try:
+            imageio.imwrite(tmp, img, format="PNG")
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise RenderError(f"cannot write {path}: {exc.strerror or exc}") from None
+        finally:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        written.append(path)
+        if progress is not None:
+            progress(done, len(indices))
+    return written
+
+
+def _make_parent(path: Path) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RenderError(f"cannot write to {path.parent}: {exc.strerror or exc}") from None
