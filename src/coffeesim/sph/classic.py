@@ -49,7 +49,7 @@ class Classic(Solver):
         kernels.classic_forces(
             x, v, m, rho, pressure, nb.ff_off, nb.ff_idx, bnd.positions, bnd.psi, bnd.friction,
             nb.fb_off, nb.fb_idx, p.h, p.effective_kinematic_viscosity * p.rest_density,
-            p.viscosity, acc,
+            p.viscosity, self.wall_friction_factors(), acc,
         )  # fmt: skip
         self.add_surface_tension(state, acc)
         dt, limit = self.time_step(state, dt_max, sound=True)

@@ -230,15 +230,16 @@ def tait_pressure_over_rho2(rho, rho0, stiffness_b, exponent, out):
 @njit(cache=True, parallel=True)
 def viscosity_morris(
     x, v, m, rho, ff_off, ff_idx, ff_grad, xb, psi, friction, fb_off, fb_idx, fb_grad, nu,
-    nu_wall, h, rho0, acc
+    nu_wall, wall_factor, h, rho0, acc
 ):  # fmt: skip
     """Adds the Morris et al. (1997) viscosity to acc [m/s^2].
 
     a_i = 2(d+2) nu sum_j (m_j/rho_j) (v_ij . x_ij)/(r^2 + 0.01 h^2) dW_ij, d = 3, and the
     same term against the resting wall (v_b = 0, volume psi_b/rho0) with nu_wall, scaled by
-    each wall particle's friction factor (1 = no-slip, 0 = free slip). nu may include an
-    artificial viscosity that damps noise in the liquid; nu_wall is the physical one, so the
-    numerics do not make walls sticky.
+    each wall particle's friction factor (1 = no-slip, 0 = free slip) and the liquid
+    particle's wall_factor (n,) (contact-line friction, contact_line_blake2006). nu may
+    include an artificial viscosity that damps noise in the liquid; nu_wall is the physical
+    one, so the numerics do not make walls sticky.
     """
     n = x.shape[0]
     eps = 0.01 * h * h
@@ -270,7 +271,7 @@ def viscosity_morris(
                 dy = x[i, 1] - xb[b, 1]
                 dz = x[i, 2] - xb[b, 2]
                 f = (
-                    cw * friction[b] * (psi[b] / rho0)
+                    cw * friction[b] * wall_factor[i] * (psi[b] / rho0)
                     * (v[i, 0] * dx + v[i, 1] * dy + v[i, 2] * dz)
                     / (dx * dx + dy * dy + dz * dz + eps)
                 )  # fmt: skip
@@ -364,7 +365,8 @@ def surface_tension_color_field(
 
 @njit(cache=True, parallel=True)
 def classic_forces(
-    x, v, m, rho, p, ff_off, ff_idx, xb, psi, friction, fb_off, fb_idx, h, mu, mu_wall, acc
+    x, v, m, rho, p, ff_off, ff_idx, xb, psi, friction, fb_off, fb_idx, h, mu, mu_wall,
+    wall_factor, acc
 ):  # fmt: skip
     """Adds pressure (spiky gradient) and viscosity (viscosity-kernel Laplacian) accelerations.
 
@@ -373,7 +375,8 @@ def classic_forces(
     divided by rho_i as in his eq. 8). Walls mirror the particle's own pressure and density
     (Akinci et al. 2012): -sum_b psi_b p_i/rho_i^2 grad W_spiky; wall friction is the
     physical viscosity mu_wall against the resting wall, scaled by each wall particle's
-    friction factor (mu may include artificial viscosity, which must not make walls sticky).
+    friction factor and the liquid particle's wall_factor (contact-line friction; mu may
+    include artificial viscosity, which must not make walls sticky).
     """
     n = x.shape[0]
     for i in prange(n):
@@ -418,9 +421,10 @@ def classic_forces(
             wall += friction[b] * psi[b] / rho[i] * viscosity_lap(r, h)
         inv = 1.0 / rho[i]
         pb = p[i] / rho[i]
-        acc[i, 0] += inv * (ax + pb * bx + mu * vx - mu_wall * wall * v[i, 0])
-        acc[i, 1] += inv * (ay + pb * by + mu * vy - mu_wall * wall * v[i, 1])
-        acc[i, 2] += inv * (az + pb * bz + mu * vz - mu_wall * wall * v[i, 2])
+        wall *= mu_wall * wall_factor[i]
+        acc[i, 0] += inv * (ax + pb * bx + mu * vx - wall * v[i, 0])
+        acc[i, 1] += inv * (ay + pb * by + mu * vy - wall * v[i, 1])
+        acc[i, 2] += inv * (az + pb * bz + mu * vz - wall * v[i, 2])
 
 
 @njit(cache=True, parallel=True)

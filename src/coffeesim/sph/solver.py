@@ -16,6 +16,7 @@ import numpy as np
 
 from . import kernels
 from .boundary_akinci2012 import KERNELS, BoundaryParticles, lattice_density_sum
+from .contact_line_blake2006 import wall_friction_factors
 from .neighbours import NeighbourGrid
 from .state import ParticleState
 from .surface_tension_akinci2013 import AkinciSurfaceTension
@@ -239,10 +240,16 @@ class Solver:
             kernels.viscosity_morris(
                 x, v, m, rho, nb.ff_off, nb.ff_idx, nb.ff_grad, self.boundary.positions,
                 self.boundary.psi, self.boundary.friction, nb.fb_off, nb.fb_idx, nb.fb_grad,
-                nu, p.kinematic_viscosity, p.h, p.rest_density, acc,
+                nu, p.kinematic_viscosity, self.wall_friction_factors(), p.h, p.rest_density,
+                acc,
             )  # fmt: skip
         self.add_surface_tension(state, acc)
         return acc
+
+    def wall_friction_factors(self) -> np.ndarray:
+        """Per-particle multiplier of the wall friction: the wetting line's friction where
+        the liquid is a film, a front or a drop on a wall (contact_line_blake2006)."""
+        return wall_friction_factors(self.nb.ff_off, self.params.h / self.params.spacing)
 
     def add_surface_tension(self, state: ParticleState, acc: np.ndarray) -> None:
         p = self.params
