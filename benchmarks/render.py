@@ -29,7 +29,7 @@ def main() -> None:
     width, height = (int(v) for v in args.size.split("x"))
 
     from coffeesim.render import SceneView, render_run
-    from coffeesim.render.video import run_objects
+    from coffeesim.render.video import frame_whole_run, run_objects
     from coffeesim.scene import default_scene, loads_scene
     from coffeesim.sim.cache import open_cache
     from coffeesim.sim.simulation import Simulation
@@ -56,7 +56,7 @@ def main() -> None:
     t = time.perf_counter()
     view = SceneView(size=(width, height))
     view.show_objects(objects, spacing)
-    view.frame_scene([np.stack([f.positions.min(0), f.positions.max(0)]) for f in frames])
+    frame_whole_run(view, cache)
     view.set_camera("three-quarter")
     view.image()
     print(f"set-up (window, solids, first picture): {time.perf_counter() - t:.2f} s")

@@ -186,3 +186,19 @@ def test_cup_half_full_keeps_its_liquid(solver, tmp_path):
     assert len(x) == n
     assert in_cup(x, sim.world.cup.mesh).all()
     assert not sim.world.cup.mesh.contains(x).any()
+
+
+def test_a_tilted_builtin_cup_holds_less():
+    from coffeesim.sim.world import build_world
+
+    scene = default_scene()
+
+    def capacity(rotation):
+        cup = scene.cup.model_copy(update={"model": "cup", "rotation": rotation})
+        return build_world(scene.model_copy(update={"cup": cup})).cup.capacity_ml
+
+    upright, tilted = capacity((0.0, 0.0, 0.0)), capacity((20.0, 0.0, 0.0))
+    assert upright == pytest.approx(182.8, abs=0.1)
+    assert 0.5 * upright < tilted < 0.95 * upright
+    # A turn about the vertical axis changes nothing (to the voxel flood's accuracy).
+    assert capacity((0.0, 45.0, 0.0)) == pytest.approx(upright, rel=0.02)

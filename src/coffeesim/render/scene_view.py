@@ -27,8 +27,8 @@ from .cameras import CAMERAS, VIEW_ANGLE, VIEWS
 LOOKS: dict[str, dict] = {
     "ceramic": dict(color=(0.93, 0.92, 0.89), ambient=0.30, diffuse=0.85, specular=0.35,
                     specular_power=40.0, opacity=1.0),
-    "glass": dict(color=(0.80, 0.88, 0.93), ambient=0.10, diffuse=0.35, specular=0.9,
-                  specular_power=120.0, opacity=0.22),
+    "glass": dict(color=(0.82, 0.90, 0.95), ambient=0.15, diffuse=0.45, specular=1.0,
+                  specular_power=90.0, opacity=0.3),
     "metal": dict(color=(0.72, 0.73, 0.75), ambient=0.20, diffuse=0.60, specular=0.70,
                   specular_power=50.0, opacity=1.0),
     "plastic": dict(color=(0.13, 0.13, 0.14), ambient=0.20, diffuse=0.80, specular=0.30,
@@ -85,6 +85,7 @@ class SceneView:
         self.spacing = 0.0
         self.scene_box: np.ndarray | None = None  # what the "scene" presets frame, [[lo],[hi]] m
         self._liquid_actor = None
+        self._edges: dict = {}  # glass silhouettes by object name
         self._camera = "three-quarter"
 
     # -- content ------------------------------------------------------------------------------
@@ -92,14 +93,22 @@ class SceneView:
         """Draw the run's solids (replacing earlier ones); spacing [m] sizes the particles."""
         for obj in self.objects:
             self.plotter.remove_actor(f"object:{obj.name}")
+            self.plotter.remove_actor(self._edges.pop(obj.name, None))
         self.objects = list(objects)
         self.spacing = float(spacing)
         for obj in self.objects:
             look = LOOKS[obj.material]
+            mesh = _polydata(obj)
             self.plotter.add_mesh(
-                _polydata(obj), name=f"object:{obj.name}", smooth_shading=True,
+                mesh, name=f"object:{obj.name}", smooth_shading=True,
                 split_sharp_edges=True, feature_angle=40.0, **look,
             )  # fmt: skip
+            if obj.material == "glass":
+                # Glass is seen by its edges, where light meets it at a grazing angle and
+                # reflects most (Fresnel): a thin silhouette line draws them.
+                self._edges[obj.name] = self.plotter.add_silhouette(
+                    mesh, color="#7d8c96", line_width=1.5
+                )
         if any(LOOKS[o.material]["opacity"] < 1.0 for o in self.objects):
             # Transparent glass in front of liquid needs order-independent blending.
             self.plotter.enable_depth_peeling(number_of_peels=4)

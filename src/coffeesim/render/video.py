@@ -111,10 +111,7 @@ def render_run(
     view_ = SceneView(size=(width, height))
     try:
         view_.show_objects(objects, spacing)
-        # Framed on the whole run, so a still and the video of the same run match.
-        sample = np.unique(np.linspace(0, count - 1, FOCUS_SAMPLES).round().astype(int))
-        pooled = np.concatenate([cache[int(i)].positions for i in sample])
-        view_.frame_scene([bounds_of(pooled)])
+        frame_whole_run(view_, cache)
         view_.set_camera(camera)
         solids = objects if view == "surface" else ()
         images = (_picture(view_, cache, i, view, spacing, solids) for i in indices)
@@ -124,6 +121,14 @@ def render_run(
         return [_write_animation(images, len(indices), out, fmt, rate, progress)]
     finally:
         view_.close()
+
+
+def frame_whole_run(view: SceneView, cache: RunCache) -> None:
+    """Point the view's presets at where the liquid goes during the whole run (so a still and
+    the video of the same run are framed alike), from FOCUS_SAMPLES frames spread over it."""
+    sample = np.unique(np.linspace(0, len(cache) - 1, FOCUS_SAMPLES).round().astype(int))
+    pooled = np.concatenate([cache[int(i)].positions for i in sample])
+    view.frame_scene([bounds_of(pooled)])
 
 
 def _picture(view: SceneView, cache: RunCache, i: int, mode: str, spacing: float, solids):

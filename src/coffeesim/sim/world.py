@@ -129,7 +129,10 @@ def _cup(scene: Scene, base: Path, platform: np.ndarray) -> PlacedObject | None:
         model = builtin_cup(s.model)
         mesh = place(model.mesh, s.scale, s.rotation, position)
         closed = True
-        capacity = model.capacity_ml * s.scale**3
+        if any(s.rotation):
+            capacity = container_capacity(mesh) * 1e6  # a tilted cup holds less
+        else:
+            capacity = model.capacity_ml * s.scale**3
     else:
         mesh = _user_model("cup", s, scene, base, position, CUP_EXTENT)
         closed = is_closed(mesh)
