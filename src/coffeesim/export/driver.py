@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.cache import OutputError, RunCache, frame_range, open_cache
+from ..sim.cache import OutputError, RunCache, frame_range, open_cache, unwritable_reason
 
 __all__ = [
     "EXPORT_FILE",
@@ -171,15 +171,9 @@ def _check_out_dir(out: Path, formats: tuple[str, ...], force: bool) -> list[str
     """Refuse an output folder that cannot take this export; return the entries of an earlier
     export there that ``force`` allows replacing (its format folders and objects/; its
     export.json is always replaced)."""
-    if out.exists() and not out.is_dir():
-        raise ExportError(f"cannot write to {out}: it is a file, not a folder")
-    probe = out
-    while not probe.exists() and probe.parent != probe:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise ExportError(f"cannot write to {out}: {probe} is a file, not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise ExportError(f"cannot write to {out}: permission denied")
+    reason = unwritable_reason(out)
+    if reason:
+        raise ExportError(f"cannot write to {out}: {reason}")
     if not out.is_dir():
         return []
     manifest_path = out / EXPORT_FILE

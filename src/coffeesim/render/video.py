@@ -152,12 +152,26 @@ def _temporary(path: Path) -> Path:
     return path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
 
 
+@contextlib.contextmanager
+def _replacing(path: Path):
+    """Yields a temporary name beside path; on success it becomes path, on any failure it is
+    removed and path is untouched (an OSError becomes a RenderError naming path)."""
+    tmp = _temporary(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise RenderError(f"cannot write {path}: {exc.strerror or exc}") from None
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+
+
 def _write_animation(images, total, out: Path, fmt: str, fps: float, progress) -> Path:
     import imageio.v2 as imageio
 
     _make_parent(out)
-    tmp = _temporary(out)
-    try:
+    with _replacing(out) as tmp:
         if fmt == "mp4":
             writer = imageio.get_writer(
                 tmp, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p",
@@ -172,12 +186,6 @@ def _write_animation(images, total, out: Path, fmt: str, fps: float, progress) -
                 writer.append_data(img)
                 if progress is not None:
                     progress(done, total)
-        os.replace(tmp, out)
-    except OSError as exc:
-        raise RenderError(f"cannot write {out}: {exc.strerror or exc}") from None
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
     return out
 
 
@@ -193,15 +201,8 @@ def _write_pngs(images, indices: range, out: Path, progress) -> list[Path]:
             path = out if len(indices) == 1 else folder / f"{out.stem}_{i:06d}.png"
         else:
             path = folder / f"frame_{i:06d}.png"
-        tmp = _temporary(path)
-        try:
+        with _replacing(path) as tmp:
             imageio.imwrite(tmp, img, format="PNG")
-            os.replace(tmp, path)
-        except OSError as exc:
-            raise RenderError(f"cannot write {path}: {exc.strerror or exc}") from None
-        finally:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
         written.append(path)
         if progress is not None:
             progress(done, len(indices))

@@ -234,6 +234,21 @@ def _ply_bytes(obj: SceneObject) -> bytes:
     return trimesh.exchange.ply.export_ply(mesh, encoding="binary")
 
 
+def unwritable_reason(d: Path) -> str | None:
+    """Why the folder d (existing or to be made) cannot be written, or None if it can: it is
+    a file, a folder above it is a file, or permission is denied where it would be made."""
+    if d.exists() and not d.is_dir():
+        return "it is a file, not a folder"
+    probe = d
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"{probe} is a file, not a folder"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return "permission denied" if probe == d else f"permission denied in {probe}"
+    return None
+
+
 class FrameWriter:
     """Writes one run folder: ``scene.toml``, ``run.json`` and ``frames/NNNNNN.npz``.
 
@@ -321,17 +336,9 @@ class FrameWriter:
 
     # -- checks ---------------------------------------------------------------------------
     def _check_writable(self) -> None:
-        d = self.path
-        if d.exists() and not d.is_dir():
-            raise OutputError(f"cannot write to {d}: it is a file, not a folder")
-        probe = d
-        while not probe.exists() and probe.parent != probe:
-            probe = probe.parent
-        if not probe.is_dir():
-            raise OutputError(f"cannot write to {d}: {probe} is a file, not a folder")
-        if not os.access(probe, os.W_OK | os.X_OK):
-            what = "permission denied" if probe == d else f"permission denied in {probe}"
-            raise OutputError(f"cannot write to {d}: {what}")
+        reason = unwritable_reason(self.path)
+        if reason:
+            raise OutputError(f"cannot write to {self.path}: {reason}")
 
     def _check_earlier_run(self, force: bool) -> None:
         if not self.path.is_dir():
