@@ -1,4 +1,4 @@
-"""The command line: ``coffeesim run``, ``render``, ``export``, ``presets``, ``schema``.
+"""The command line: ``coffeesim run``, ``render``, ``export``, ``presets``, ``schema``, ``gui``.
 
 Exit codes: 0 done, 2 bad input (scene, output folder, a scene too large for this machine),
 3 the simulation blew up (frames kept), 4 frames could no longer be written, e.g. a full disk
@@ -329,6 +329,31 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_gui(args: argparse.Namespace) -> int:
+    import os
+
+    from .scene import SceneError, load_scene
+
+    if args.scene:
+        try:
+            load_scene(args.scene)
+        except SceneError as exc:
+            _error(str(exc))
+            return EXIT_BAD_INPUT
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        _error("gui: no display (DISPLAY is not set); on a machine without one, run it under "
+               "xvfb-run, or use coffeesim run")  # fmt: skip
+        return EXIT_BAD_INPUT
+    try:
+        from .gui.app import run_app
+    except ImportError as exc:
+        _error(f"gui: the window cannot load ({exc}); pip install PySide6-Essentials pyvistaqt")
+        return EXIT_BAD_INPUT
+    return run_app(args.scene, args.out)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="coffeesim", description="SPH liquid simulator: coffee, espresso, milk, water."
@@ -395,6 +420,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     render.add_argument("--quiet", action="store_true", help="no progress bar")
     render.set_defaults(func=cmd_render)
+    gui = sub.add_parser("gui", help="open the window: edit a scene, simulate and watch it")
+    gui.add_argument("scene", nargs="?", help="scene file (.toml); default: the built-in scene")
+    gui.add_argument(
+        "--out", metavar="DIR", help="folder for this session's runs (default: a new temporary one)"
+    )
+    gui.set_defaults(func=cmd_gui)
     return parser
 
 

@@ -37,6 +37,7 @@ __all__ = [
     "LiquidSettings",
     "MachineSettings",
     "OutputSettings",
+    "PhysicsSettings",
     "PourSettings",
     "RoastName",
     "Scene",
@@ -62,6 +63,8 @@ Text = Annotated[str, Strict()]
 Flag = Annotated[bool, Strict()]
 Positive = Annotated[Number, Field(gt=0.0)]
 Fraction = Annotated[Number, Field(ge=0.0, le=1.0)]
+LiquidTemperature = Annotated[Number, Field(ge=0.0, le=100.0)]
+SolidTemperature = Annotated[Number, Field(ge=-40.0, le=200.0)]
 
 
 def _vector_of(n: int):
@@ -213,6 +216,17 @@ class Liquid(_Model):
     temperature: Number | None = Field(
         None, description="Temperature the preset values hold at, in °C (None: unknown)."
     )
+    thermal_conductivity: Positive = Field(
+        0.598, description="Thermal conductivity, in W/(m K) (default: water at 20 °C)."
+    )
+    heat_capacity: Positive = Field(
+        4182.0, description="Isobaric specific heat capacity, in J/(kg K) (default: water)."
+    )
+    viscosity_activation: Positive | None = Field(
+        None,
+        description="Arrhenius temperature E/R of the viscosity, in K; None: the viscosity "
+        "follows water's ratio with temperature.",
+    )
 
 
 class LiquidSettings(_Model):
@@ -236,6 +250,18 @@ class LiquidSettings(_Model):
         "medium",
         description="Roast level, which sets the colour of a coffee-type liquid "
         "(no effect on other liquids).",
+    )
+    temperature: LiquidTemperature | None = Field(
+        None,
+        description="Temperature of the liquid at t = 0 and of pours of it, in °C (0 to 100); "
+        "the preset's values are shifted to it by the laws in coffeesim.sph.heat_cleary1999. "
+        "Unset: the preset's temperature, and no heat transfer unless [physics] heat = true.",
+    )
+    thermal_conductivity: Annotated[Number, Field(gt=0.0, le=10.0)] | None = Field(
+        None, description="Override of the thermal conductivity, in W/(m K)."
+    )
+    heat_capacity: Annotated[Number, Field(ge=100.0, le=20000.0)] | None = Field(
+        None, description="Override of the specific heat capacity, in J/(kg K)."
     )
 
     @field_validator("preset")
@@ -268,7 +294,24 @@ class LiquidSettings(_Model):
             color=color,
             is_coffee=preset.coffee,
             temperature=preset.temperature,
+            thermal_conductivity=(
+                preset.thermal_conductivity
+                if self.thermal_conductivity is None
+                else self.thermal_conductivity
+            ),
+            heat_capacity=preset.heat_capacity
+            if self.heat_capacity is None
+            else self.heat_capacity,
+            viscosity_activation=preset.viscosity_activation,
         )
+
+    @property
+    def start_temperature(self) -> float:
+        """Temperature of this liquid when it enters the scene, in °C: ``temperature``, or the
+        preset's (the temperature its values hold at) when unset."""
+        if self.temperature is not None:
+            return self.temperature
+        return LIQUID_PRESETS[self.preset].temperature
 
 
 class TankSettings(_Model):
@@ -414,6 +457,11 @@ class CupSettings(_PlacedModel):
         description="Fraction of the cup's capacity filled with the liquid, at rest, at t = 0 "
         "(dimensionless, 0 to 1).",
     )
+    temperature: SolidTemperature | None = Field(
+        None,
+        description="Temperature of the cup's wall, in °C (-40 to 200; held for the whole run: "
+        "the wall is a heat bath). Unset: [physics] air_temperature.",
+    )
 
 
 class MachineSettings(_PlacedModel):
@@ -456,6 +504,38 @@ class PourSettings(_Model):
     stop: Positive | None = Field(
         None, description="When it stops, in s; unset: at the end of the run."
     )
+    liquid: Text | LiquidSettings | None = Field(
+        None,
+        description='What is poured: a liquid preset name (e.g. "milk"; a coffee takes the '
+        "[liquid] roast), or a full liquid table like [liquid]. Unset: the [liquid]. A liquid "
+        "other than the [liquid] makes a mixing scene (see [physics] mixing).",
+    )
+    temperature: LiquidTemperature | None = Field(
+        None,
+        description="Temperature of the poured liquid, in °C (0 to 100). Unset: its liquid's "
+        "temperature.",
+    )
+
+    @field_validator("liquid")
+    @classmethod
+    def _known_liquid(cls, value):
+        if isinstance(value, str) and value not in LIQUID_PRESETS:
+            raise PydanticCustomError(
+                "unknown_preset",
+                "unknown preset {name}; valid presets: {valid}",
+                {"name": f'"{value}"', "valid": preset_names()},
+            )
+        return value
+
+    def liquid_settings(self, scene_liquid: LiquidSettings) -> LiquidSettings:
+        """The liquid table this pour pours, given the scene's [liquid]."""
+        if self.liquid is None:
+            return scene_liquid
+        if isinstance(self.liquid, str):
+            if self.liquid == scene_liquid.preset:
+                return scene_liquid
+            return LiquidSettings(preset=self.liquid, roast=scene_liquid.roast)
+        return self.liquid
 
     @model_validator(mode="after")
     def _check_pour(self) -> PourSettings:
@@ -521,6 +601,46 @@ class OutputSettings(_Model):
         return value
 
 
+class PhysicsSettings(_Model):
+    """[physics]: mixing of liquids and heat transfer (coffeesim.sph.mixing_cleary1999 and
+    coffeesim.sph.heat_cleary1999)."""
+
+    mixing: Flag | None = Field(
+        None,
+        description="Diffusion of the liquid fractions between particles. Unset: on when the "
+        "scene has two or more liquids ([liquid] and [[pour]] liquid).",
+    )
+    heat: Flag | None = Field(
+        None,
+        description="Heat conduction in the liquid and heat loss to walls and air. Unset: on "
+        "when the scene gives a temperature ([liquid], [[pour]] or [cup] temperature) and "
+        "the liquid, pour, cup and air temperatures are not all equal.",
+    )
+    mixing_diffusivity: Annotated[Number, Field(ge=0.0, le=1e-2)] = Field(
+        1e-9,
+        description="Diffusivity of the liquid fractions, in m²/s. The default is molecular "
+        "(small solutes in water, about 0.5-1e-9 m²/s): at particle spacings of millimetres it "
+        "mixes nothing visible within a run; mixing then comes from the flow alone. Raise it "
+        "(1e-5 to 1e-4 m²/s) for the eddy diffusivity of a turbulent pour.",
+    )
+    air_temperature: Annotated[Number, Field(ge=-40.0, le=60.0)] = Field(
+        20.0, description="Temperature of the air and of walls other than the cup, in °C."
+    )
+    air_heat_transfer: Annotated[Number, Field(ge=0.0, le=1e4)] = Field(
+        10.0,
+        description="Heat-transfer coefficient from the free surface to the air, in W/(m² K) "
+        "(free convection of air, 2-25 W/(m² K): Incropera & DeWitt, Fundamentals of Heat "
+        "and Mass Transfer, table 1.1). Evaporation is not modelled: above about 60 °C it "
+        "loses as much again or more; raise this to include it.",
+    )
+    wall_heat_transfer: Annotated[Number, Field(ge=0.0, le=1e5)] = Field(
+        200.0,
+        description="Heat-transfer coefficient from the liquid to a wall (cup, tank, table), "
+        "in W/(m² K) (estimate inside the free-convection range of liquids, 50-1000 W/(m² K), "
+        "Incropera & DeWitt table 1.1; a 4 mm ceramic wall alone conducts about 400).",
+    )
+
+
 class Scene(_Model):
     """A whole scene: every table is optional and has defaults."""
 
@@ -544,9 +664,61 @@ class Scene(_Model):
     pour: tuple[PourSettings, ...] = Field(
         (), description="Streams poured during the run ([[pour]] blocks, any number)."
     )
+    physics: PhysicsSettings = Field(
+        default_factory=PhysicsSettings, description="Mixing of liquids and heat transfer."
+    )
     assets: AssetSettings = Field(
         default_factory=AssetSettings, description="Where model files are found by name."
     )
     output: OutputSettings = Field(
         default_factory=OutputSettings, description="Where the frames go."
     )
+
+    def pour_liquids(self) -> tuple[LiquidSettings, ...]:
+        """The liquid table of each [[pour]], in order."""
+        return tuple(p.liquid_settings(self.liquid) for p in self.pour)
+
+    def liquids(self) -> tuple[Liquid, ...]:
+        """The distinct liquids of the scene, the [liquid] first, then the pours' in order.
+
+        Two tables that resolve to the same values are one liquid (a cold and a steamed milk
+        pour are one liquid at two temperatures)."""
+        out = [self.liquid.resolve()]
+        for settings in self.pour_liquids():
+            liquid = settings.resolve()
+            if liquid not in out:
+                out.append(liquid)
+        return tuple(out)
+
+    @property
+    def mixing_on(self) -> bool:
+        """Whether the liquid fractions diffuse ([physics] mixing, or two liquids)."""
+        if self.physics.mixing is not None:
+            return self.physics.mixing
+        return len(self.liquids()) > 1
+
+    @property
+    def heat_on(self) -> bool:
+        """Whether temperature is simulated ([physics] heat, or a temperature difference)."""
+        if self.physics.heat is not None:
+            return self.physics.heat
+        given = [self.liquid.temperature, *(p.temperature for p in self.pour)]
+        given += [s.temperature for s in self.pour_liquids()]
+        if self.cup is not None:
+            given.append(self.cup.temperature)
+        if all(t is None for t in given):
+            return False
+        return len(set(self.temperatures())) > 1
+
+    def temperatures(self) -> list[float]:
+        """The start temperatures in °C of the [liquid], each pour, the cup (if any), the air."""
+        out = [self.liquid.start_temperature]
+        for pour, settings in zip(self.pour, self.pour_liquids(), strict=True):
+            out.append(
+                pour.temperature if pour.temperature is not None else settings.start_temperature
+            )
+        if self.cup is not None:
+            cup = self.cup.temperature
+            out.append(cup if cup is not None else self.physics.air_temperature)
+        out.append(self.physics.air_temperature)
+        return out

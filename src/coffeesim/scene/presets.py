@@ -49,6 +49,18 @@ class LiquidPreset(BaseModel):
     viscosity: _Float = Field(gt=0.0, description="Dynamic viscosity in Pa·s.")
     surface_tension: _Float = Field(gt=0.0, description="Surface tension against air in N/m.")
     color: _Rgb = Field(description="Linear RGB colour, each channel in [0, 1].")
+    thermal_conductivity: _Float = Field(
+        gt=0.0, description="Thermal conductivity at the preset's temperature, in W/(m K)."
+    )
+    heat_capacity: _Float = Field(
+        gt=0.0, description="Isobaric specific heat capacity, in J/(kg K)."
+    )
+    viscosity_activation: _Float | None = Field(
+        None,
+        gt=0.0,
+        description="Arrhenius temperature E/R of the viscosity, mu ∝ exp(E/(R T)), in K; "
+        "None: the viscosity follows water's ratio mu_w(T)/mu_w(T_preset).",
+    )
 
 
 class RoastLevel(BaseModel):

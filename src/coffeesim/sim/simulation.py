@@ -35,6 +35,8 @@ from ..sph.boundary_akinci2012 import BoundaryParticles, wall_offset
 from ..sph.classic import Classic
 from ..sph.dfsph import DFSPH
 from ..sph.emitter import Emitter
+from ..sph.heat_cleary1999 import HeatConduction
+from ..sph.mixing_cleary1999 import LiquidMix, Mixing
 from ..sph.neighbours import zorder_permutation
 from ..sph.solver import FluidParameters, SafetyNet, Solver, StepInfo
 from ..sph.state import ParticleState
@@ -259,6 +261,7 @@ class Simulation:
             sdfs=[(w.sdf, w.restitution) for w in self.walls if w.sdf is not None],
         )
         self.solver = solver_cls(self.params, self.boundary, net)
+        self.mix, self.heat = self._transport()
         self.warnings = self._warnings()
         self.state = self._spawn()
         self.max_speed = sim.max_speed or max(10.0 * self.expected_speed, 1.0)
@@ -274,6 +277,49 @@ class Simulation:
         )
 
     # -- set-up -------------------------------------------------------------------------------
+    def _transport(self) -> tuple[LiquidMix | None, HeatConduction | None]:
+        """Mixing and heat as the scene's [physics] asks (module docstrings of
+        sph.mixing_cleary1999 and sph.heat_cleary1999). A scene with one liquid and no heat
+        gets neither, and its particles carry no fields for them."""
+        scene = self.scene
+        liquids = scene.liquids()
+        heat_on = scene.heat_on
+        if len(liquids) == 1 and not heat_on:
+            return None, None
+        mix = LiquidMix(liquids, temperature_laws=heat_on)
+        transport: list = []
+        if scene.mixing_on and len(liquids) > 1:
+            transport.append(Mixing(scene.physics.mixing_diffusivity, self.h))
+        heat = None
+        if heat_on:
+            physics = scene.physics
+            air = physics.air_temperature
+            cup = scene.cup.temperature if scene.cup is not None else None
+            cup = air if cup is None else cup
+            walls = [np.full(len(w.samples), cup if w.name == "cup" else air) for w in self.walls]
+            heat = HeatConduction(
+                mix, np.concatenate(walls) if walls else np.zeros(0), air,
+                physics.air_heat_transfer, physics.wall_heat_transfer, self.spacing, self.h,
+            )  # fmt: skip
+            transport.append(heat)
+        transport.append(mix)  # properties follow the new fractions and temperatures
+        self.solver.transport = tuple(transport)
+        return mix, heat
+
+    def _source(self, pour_index: int | None) -> tuple[int, float | None]:
+        """(liquid index, start temperature [°C] or None without heat) of the [liquid]
+        (pour_index None) or of a [[pour]] (0-based)."""
+        scene = self.scene
+        if pour_index is None:
+            settings, given = scene.liquid, None
+        else:
+            settings = scene.pour_liquids()[pour_index]
+            given = scene.pour[pour_index].temperature
+        index = scene.liquids().index(settings.resolve())
+        if self.heat is None:
+            return index, None
+        return index, given if given is not None else settings.start_temperature
+
     def _estimated_counts(self) -> tuple[int, int]:
         s = self.spacing
         fluid = 0
@@ -357,6 +403,12 @@ class Simulation:
                     f"[[pour]] #{k} starts at {pour.start:g} s, after the run ends "
                     f"({duration:g} s): it pours nothing"
                 )
+        solver = self.scene.simulation.solver
+        if self.mix is not None and solver != "dfsph":
+            out.append(
+                f"[simulation] solver: {solver} keeps one rest density (the [liquid]'s), so "
+                "mixed or heated liquid does not sink or rise by its density; use dfsph for that"
+            )
         p = self.params
         nu = p.effective_kinematic_viscosity
         if nu > 0 and 0.125 * p.h**2 / nu < 0.1 * p.max_time_step:
@@ -382,6 +434,7 @@ class Simulation:
     def _emitters(self) -> list[Emitter]:
         """One emitter per nozzle of each [[pour]] (a pour from all spouts shares its flow)."""
         out = []
+        self._emitter_pour: list[int] = []  # the [[pour]] (0-based) of each emitter
         duration = self.scene.simulation.duration
         nozzles = self.world.nozzles
         for k, pour in enumerate(self.scene.pour, start=1):
@@ -411,6 +464,7 @@ class Simulation:
             else:
                 chosen = [(n.position, n.direction, n.diameter) for n in nozzles]
             stop = pour.stop if pour.stop is not None else math.inf
+            self._emitter_pour += [k - 1] * len(chosen)
             for position, direction, diameter in chosen:
                 out.append(
                     Emitter(
@@ -537,15 +591,30 @@ class Simulation:
         x = np.concatenate(xs) if xs else np.zeros((0, 3))
         v = np.concatenate(vs) if vs else np.zeros((0, 3))
         n = len(x)
-        state = self._liquid(x.astype(np.float64), v.astype(np.float64), 0)
+        state = self._liquid(x.astype(np.float64), v.astype(np.float64), 0, source=None)
         if n:
             state.reorder(zorder_permutation(state["x"], self.h))
         return state
 
-    def _liquid(self, x: np.ndarray, v: np.ndarray, first_id: int, **extra) -> ParticleState:
+    def _liquid(
+        self, x: np.ndarray, v: np.ndarray, first_id: int, source: int | None, **extra
+    ) -> ParticleState:
         """New liquid particles at rest density with the liquid's colour: positions [m] and
-        velocities [m/s] (n, 3), ids from first_id, and extra fields."""
+        velocities [m/s] (n, 3), ids from first_id, and extra fields. source: the [[pour]]
+        (0-based) whose liquid and temperature they have; None: the [liquid]."""
         n = len(x)
+        if self.mix is not None:
+            liquid, temperature = self._source(source)
+            fields = self.mix.new_fields(liquid, temperature, n)
+            return ParticleState(
+                x=x,
+                v=v,
+                mass=self.solver.particle_mass(fields["rest_density"]),
+                density=fields["rest_density"].copy(),
+                id=np.arange(first_id, first_id + n, dtype=np.int64),
+                **fields,
+                **extra,
+            )
         return ParticleState(
             x=x,
             v=v,
@@ -623,7 +692,7 @@ class Simulation:
 
         A site with liquid closer than half a spacing is skipped (counted in the summary):
         two particles on top of each other would blow the pressure solve apart."""
-        for e in self.emitters:
+        for e, pour in zip(self.emitters, self._emitter_pour, strict=True):
             x, v, t_emit = e.emit(t0, t1)
             if len(x) and len(self.state):
                 x_old = self.state["x"]
@@ -640,6 +709,7 @@ class Simulation:
                 x,
                 v,
                 self.next_id,
+                pour,
                 inflow_origin=x - v * (t1 - t_emit)[:, None],
                 inflow_velocity=v,
                 inflow_start=t_emit,
@@ -724,13 +794,18 @@ class Simulation:
             self.solver.compute_density(self.state)
         order = np.argsort(self.state["id"], kind="stable")
         st = self.state
-        return {
+        out = {
             "positions": st["x"][order],
             "velocities": st["v"][order],
             "densities": st["density"][order],
             "colors": st["color"][order],
             "ids": st["id"][order],
         }
+        if self.mix is not None:
+            out.update(self.mix.frame_arrays(st, order))
+        if "temperature" in st:
+            out["temperature"] = st["temperature"][order]  # °C
+        return out
 
     # -- checkpoints --------------------------------------------------------------------------
     def checkpoint(self) -> dict[str, np.ndarray]:

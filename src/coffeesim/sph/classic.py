@@ -53,6 +53,7 @@ class Classic(Solver):
         )  # fmt: skip
         self.add_surface_tension(state, acc)
         dt, limit = self.time_step(state, dt_max, sound=True)
+        self.advance_transport(state, dt)
         v += dt * acc
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
         hits = self.integrate_positions(state, dt)

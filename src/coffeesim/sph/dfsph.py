@@ -52,6 +52,7 @@ class DFSPH(Solver):
 
         acc = self.non_pressure_acceleration(state)
         dt, limit = self.time_step(state, dt_max, sound=False)
+        self.advance_transport(state, dt)
         v += dt * acc
         kv = state.ensure("kappa_v")
         kv *= dt_prev / dt  # kappa_v ~ 1/dt: keep the warm start's velocity change
@@ -78,6 +79,7 @@ class DFSPH(Solver):
         v, m, rho = state["v"], state["mass"], state["density"]
         name = "kappa_v" if divergence else "kappa"
         kappa = state.ensure(name)
+        rest = self.rest_densities(state)
         k_over_rho = np.empty(len(state))
         err = np.empty(len(state))
         args = (m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, nb.fb_off, nb.fb_idx, nb.fb_grad)
@@ -97,7 +99,7 @@ class DFSPH(Solver):
                 )  # fmt: skip
             else:
                 kernels.dfsph_density_iteration(
-                    v, m, rho, alpha, *args[1:], dt, p.rest_density, kappa_out, k_over_rho, err
+                    v, m, rho, alpha, *args[1:], dt, rest, kappa_out, k_over_rho, err
                 )
 
         # Warm start: apply part of the last step's pressure, then iterate on the remainder;

@@ -168,19 +168,20 @@ def dfsph_density_iteration(
     """One residual evaluation of the constant-density solve.
 
     Predicted density rho*_i = rho_i + dt D rho_i/Dt from the current v; the stiffness
-    increment dk = max(rho* - rho0, 0) / dt^2 * alpha_i goes to k_over_rho (dk / rho_i, used
+    increment dk = max(rho* - rho0_i, 0) / dt^2 * alpha_i goes to k_over_rho (dk / rho_i, used
     by the velocity update) and accumulates into kappa (the warm start of the next step).
-    err_i = max(rho* - rho0, 0) / rho0, the relative compression.
+    err_i = max(rho* - rho0_i, 0) / rho0_i, the relative compression. rho0 (n,) is each
+    particle's rest density (a mix of liquids, a temperature, or one value for all).
     """
     n = v.shape[0]
     inv_dt2 = 1.0 / (dt * dt)
     for i in prange(n):
         s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad)
-        compression = max(rho[i] + dt * s - rho0, 0.0)
+        compression = max(rho[i] + dt * s - rho0[i], 0.0)
         dk = compression * inv_dt2 * alpha[i]
         kappa[i] += dk
         k_over_rho[i] = dk / rho[i]
-        err[i] = compression / rho0
+        err[i] = compression / rho0[i]
 
 
 @njit(cache=True, parallel=True)
@@ -237,15 +238,16 @@ def viscosity_morris(
     a_i = 2(d+2) nu sum_j (m_j/rho_j) (v_ij . x_ij)/(r^2 + 0.01 h^2) dW_ij, d = 3, and the
     same term against the resting wall (v_b = 0, volume psi_b/rho0) with nu_wall, scaled by
     each wall particle's friction factor (1 = no-slip, 0 = free slip) and the liquid
-    particle's wall_factor (n,) (contact-line friction, contact_line_blake2006). nu may
-    include an artificial viscosity that damps noise in the liquid; nu_wall is the physical
-    one, so the numerics do not make walls sticky.
+    particle's wall_factor (n,) (contact-line friction, contact_line_blake2006). nu (n,) may
+    include an artificial viscosity that damps noise in the liquid; nu_wall (n,) is the
+    physical one, so the numerics do not make walls sticky. Where nu varies (a mix of
+    liquids, a temperature) a pair takes the mean of its two values, which keeps the pair
+    force antisymmetric.
     """
     n = x.shape[0]
     eps = 0.01 * h * h
-    c = 10.0 * nu
-    cw = 10.0 * nu_wall
     for i in prange(n):
+        cw = 10.0 * nu_wall[i]
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -260,6 +262,7 @@ def viscosity_morris(
             vy = v[i, 1] - v[j, 1]
             vz = v[i, 2] - v[j, 2]
             r2 = dx * dx + dy * dy + dz * dz
+            c = 10.0 * (0.5 * (nu[i] + nu[j]))
             f = c * (m[j] / rho[j]) * (vx * dx + vy * dy + vz * dz) / (r2 + eps)
             ax += f * ff_grad[k, 0]
             ay += f * ff_grad[k, 1]
@@ -638,3 +641,94 @@ def akinci_surface_tension(
         acc[i, 0] += ax
         acc[i, 1] += ay
         acc[i, 2] += az
+
+
+# ---------------------------------------------------------------------------------------------
+# Diffusion of fractions and heat: Cleary & Monaghan (1999), "Conduction modelling using
+# smoothed particle hydrodynamics", J. Comput. Phys. 148, 227 (mixing_cleary1999.py,
+# heat_cleary1999.py).
+
+
+@njit(cache=True, parallel=True)
+def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_grad, h, u, rate, diagonal):
+    """rate_i = sum_j w_ij (u_j - u_i) for every column of u (n, L), into rate (n, L).
+
+    w_ij = -4 (m_i/rho_i)(m_j/rho_j) cond_i cond_j/(cond_i + cond_j) x_ij.dW_ij/(r^2 + 0.01h^2)
+    >= 0 is Cleary & Monaghan's (1999) pair conductance (harmonic mean of cond, which
+    keeps the flux continuous across a jump of conductivity). w_ij and w_ji are equal bit
+    for bit (x_ji = -x_ij and dW_ji = -dW_ij exactly; the products commute), so
+    sum_i rate_i = 0 up to the rounding of the sum: the extensive quantity is conserved.
+    The caller divides by the capacity m_i C_i. diagonal_i = sum_j w_ij, for the stability
+    limit dt * diagonal_i / (m_i C_i) <= 1 of explicit Euler.
+    """
+    n = u.shape[0]
+    cols = u.shape[1]
+    eps = 0.01 * h * h
+    for i in prange(n):
+        for c in range(cols):
+            rate[i, c] = 0.0
+        d = 0.0
+        vi = m[i] / rho[i]
+        for k in range(ff_off[i], ff_off[i + 1]):
+            j = ff_idx[k]
+            if j == i:
+                continue
+            s = cond[i] + cond[j]
+            if s <= 0.0:
+                continue
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            f = (dx * ff_grad[k, 0] + dy * ff_grad[k, 1] + dz * ff_grad[k, 2]) / (
+                dx * dx + dy * dy + dz * dz + eps
+            )
+            w = -4.0 * (vi * (m[j] / rho[j])) * (cond[i] * cond[j] / s) * f
+            d += w
+            for c in range(cols):
+                rate[i, c] += w * (u[j, c] - u[i, c])
+        diagonal[i] = d
+
+
+@njit(cache=True, parallel=True)
+def wall_air_contact(
+    x, m, rho, ff_off, ff_idx, ff_grad, xb, vb, tb, fb_off, fb_idx, fb_grad, h, spacing,
+    wall_rest, area_wall, t_wall, area_air
+):  # fmt: skip
+    """Contact areas [m^2] of each liquid particle with the walls and with the air, and the
+    temperature the walls around it have.
+
+    Walls: area_wall_i = s^2 (sum_b V_b W_ib) / wall_rest, with wall_rest the value of that
+    sum for liquid resting on a flat wall: one face of the particle's cube at a flat wall,
+    about two in an edge. t_wall_i is the V_b W_ib-weighted mean of the wall temperatures tb.
+    Air: area_air_i = V_i |sum_j V_j dW_ij + sum_b V_b dW_ib|, the particle's share of the
+    colour-field gradient, whose volume integral over a free surface is its area (up to a
+    factor the caller calibrates on a flat surface: the particles sample only the liquid side);
+    walls fill the colour field in, so a wetted wall is not counted as air.
+    """
+    n = x.shape[0]
+    for i in prange(n):
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        for k in range(ff_off[i], ff_off[i + 1]):
+            j = ff_idx[k]
+            vj = m[j] / rho[j]
+            gx += vj * ff_grad[k, 0]
+            gy += vj * ff_grad[k, 1]
+            gz += vj * ff_grad[k, 2]
+        ws = 0.0
+        wt = 0.0
+        for k in range(fb_off[i], fb_off[i + 1]):
+            b = fb_idx[k]
+            dx = x[i, 0] - xb[b, 0]
+            dy = x[i, 1] - xb[b, 1]
+            dz = x[i, 2] - xb[b, 2]
+            w = vb[b] * cubic_w(math.sqrt(dx * dx + dy * dy + dz * dz), h)
+            ws += w
+            wt += w * tb[b]
+            gx += vb[b] * fb_grad[k, 0]
+            gy += vb[b] * fb_grad[k, 1]
+            gz += vb[b] * fb_grad[k, 2]
+        area_wall[i] = spacing * spacing * ws / wall_rest
+        t_wall[i] = wt / ws if ws > 0.0 else 0.0
+        area_air[i] = m[i] / rho[i] * math.sqrt(gx * gx + gy * gy + gz * gz)

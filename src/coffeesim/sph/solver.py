@@ -25,6 +25,11 @@ from .surface_tension_akinci2013 import time_step_limit as akinci_time_step_limi
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from .heat_cleary1999 import HeatConduction
+    from .mixing_cleary1999 import Mixing
+
+    Transport = Mixing | HeatConduction
+
     from ..geometry.sdf import SignedDistanceGrid
 
 SURFACE_THRESHOLD = 0.3229
@@ -191,6 +196,7 @@ class Solver:
     kernel = "cubic"  # the density kernel; the classic solver uses poly6
     surface_tension_model = "akinci2013"  # or "colour_field" (Mueller 2003, the classic solver)
     akinci: AkinciSurfaceTension | None = None  # built from the parameters at first use
+    transport: Sequence[Transport] = ()  # mixing and heat, advanced once per step
 
     def __init__(self, params: FluidParameters, boundary: BoundaryParticles, net: SafetyNet):
         self.params = params
@@ -201,10 +207,25 @@ class Solver:
         self.last_dt = params.max_time_step
 
     # -- set-up -------------------------------------------------------------------------------
-    def particle_mass(self) -> float:
-        """Rest mass [kg] that gives a cubic lattice at the spacing exactly the rest density."""
+    def particle_mass(self, rest_density: float | None = None) -> float:
+        """Rest mass [kg] that gives a cubic lattice at the spacing exactly the rest density
+        (the liquid's, or the one given, in kg/m^3)."""
         p = self.params
-        return p.rest_density / lattice_density_sum(p.spacing, p.h, self.kernel)
+        rho0 = p.rest_density if rest_density is None else rest_density
+        return rho0 / lattice_density_sum(p.spacing, p.h, self.kernel)
+
+    def rest_densities(self, state: ParticleState) -> np.ndarray:
+        """Each particle's rest density [kg/m^3]: the state's ``rest_density`` field where
+        mixing or heat keep one, else the liquid's for all."""
+        if "rest_density" in state:
+            return state["rest_density"]
+        return np.full(len(state), self.params.rest_density)
+
+    def advance_transport(self, state: ParticleState, dt: float) -> None:
+        """Advances mixing and heat by dt [s] on this step's neighbourhoods (after the
+        densities and before the pressure solve, which then sees the new rest densities)."""
+        for model in self.transport:
+            model.advance(state, self, dt)
 
     # -- pieces -------------------------------------------------------------------------------
     def neighbours(self, state: ParticleState) -> Neighbourhood:
@@ -225,6 +246,10 @@ class Solver:
                 x, nb.fb_off, nb.fb_idx, self.boundary.positions, self.boundary.psi,
                 self.params.h, kid, wall,
             )  # fmt: skip
+            if "rest_density" in state:
+                # Akinci et al. (2012): psi_b = rho0 V_b with the rest density of the liquid
+                # particle that sees the wall.
+                wall *= state["rest_density"] / self.params.rest_density
             rho += wall
         return rho
 
@@ -235,16 +260,27 @@ class Solver:
         x, v, m, rho = state["x"], state["v"], state["mass"], state["density"]
         acc = np.empty_like(v)
         acc[:] = self.gravity
-        nu = p.effective_kinematic_viscosity
-        if nu > 0.0:
+        if "viscosity" in state:
+            nu_wall = self.kinematic_viscosities(state)
+            nu = nu_wall + (p.effective_kinematic_viscosity - p.kinematic_viscosity)
+        else:
+            nu_wall = np.full(len(state), p.kinematic_viscosity)
+            nu = np.full(len(state), p.effective_kinematic_viscosity)
+        if nu.max(initial=0.0) > 0.0:
             kernels.viscosity_morris(
                 x, v, m, rho, nb.ff_off, nb.ff_idx, nb.ff_grad, self.boundary.positions,
                 self.boundary.psi, self.boundary.friction, nb.fb_off, nb.fb_idx, nb.fb_grad,
-                nu, p.kinematic_viscosity, self.wall_friction_factors(), p.h, p.rest_density,
-                acc,
+                nu, nu_wall, self.wall_friction_factors(), p.h, p.rest_density, acc,
             )  # fmt: skip
         self.add_surface_tension(state, acc)
         return acc
+
+    def kinematic_viscosities(self, state: ParticleState) -> np.ndarray:
+        """Each particle's physical kinematic viscosity mu/rho0 [m^2/s] (per particle where
+        mixing or heat keep a ``viscosity`` field [Pa s])."""
+        if "viscosity" in state:
+            return state["viscosity"] / state["rest_density"]
+        return np.full(len(state), self.params.kinematic_viscosity)
 
     def wall_friction_factors(self) -> np.ndarray:
         """Per-particle multiplier of the wall friction: the wetting line's friction where
@@ -283,6 +319,8 @@ class Solver:
         if vmax > 0.0:
             limits["cfl"] = p.cfl * 0.4 * p.spacing / vmax
         nu = p.effective_kinematic_viscosity
+        if "viscosity" in state and len(state):
+            nu += float(self.kinematic_viscosities(state).max()) - p.kinematic_viscosity
         if nu > 0.0:
             limits["viscosity"] = 0.125 * p.h * p.h / nu
         if p.surface_tension > 0.0 and self.surface_tension_model == "akinci2013":

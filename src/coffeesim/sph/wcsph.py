@@ -35,6 +35,7 @@ class WCSPH(Solver):
 
         acc = self.non_pressure_acceleration(state)
         dt, limit = self.time_step(state, dt_max, sound=True)
+        self.advance_transport(state, dt)
         v = state["v"]
         v += dt * acc
         bnd = self.boundary

@@ -1,0 +1,260 @@
+"""What the scene schema says about one field, for the window's labels, tooltips and checks.
+
+Everything comes from the one schema, :class:`coffeesim.scene.Scene` (its JSON schema: the
+description with the unit, the bounds); nothing here repeats a limit. :class:`SceneEditor` holds
+the scene being edited and makes every change by validating a whole new ``Scene``, so a value
+the schema refuses never gets in, and the reason why is the schema's own.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from pydantic import ValidationError
+from PySide6.QtCore import QObject, Signal
+
+from ..scene import Scene, scene_json_schema
+from ..scene.model import FIELD_ERROR
+
+Path = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One scene field as the schema describes it (SI units)."""
+
+    path: Path
+    title: str
+    description: str
+    unit: str  # SI unit from the description ("" when dimensionless)
+    kind: str  # "number", "integer", "string", "array", "boolean"
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: float | None = None
+    exclusive_maximum: float | None = None
+    optional: bool = False  # None (unset) is allowed
+    choices: tuple[str, ...] = ()
+
+    def range_text(self, scale: float = 1.0, unit: str | None = None) -> str:
+        """The allowed range in words, in the display unit (value × scale)."""
+        u = self.unit if unit is None else unit
+        u = f" {u}" if u else ""
+        parts = []
+        if self.minimum is not None:
+            parts.append(f"at least {_fmt(self.minimum * scale)}{u}")
+        if self.exclusive_minimum is not None:
+            parts.append(f"more than {_fmt(self.exclusive_minimum * scale)}{u}")
+        if self.maximum is not None:
+            parts.append(f"at most {_fmt(self.maximum * scale)}{u}")
+        if self.exclusive_maximum is not None:
+            parts.append(f"less than {_fmt(self.exclusive_maximum * scale)}{u}")
+        return ", ".join(parts)
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.6g}"
+
+
+_UNIT = re.compile(r"\bin ((?:[^\s,;()]|·)+?)[.;,]?(?=\s|$)")
+
+
+def unit_of(description: str) -> str:
+    """The SI unit a description names ("Simulated time, in s." → "s"); "" if none."""
+    if "dimensionless" in description:
+        return ""
+    m = _UNIT.search(description)
+    if m is None or m.group(1).startswith("["):
+        return ""
+    return "°" if m.group(1) == "degrees" else m.group(1)
+
+
+@functools.cache
+def _schema() -> dict[str, Any]:
+    return scene_json_schema()
+
+
+def _resolve(node: dict[str, Any]) -> tuple[dict[str, Any], bool]:
+    """Follow $ref and unwrap ``X | None``; returns the node and whether None is allowed."""
+    optional = False
+    while True:
+        if "$ref" in node:
+            node = _schema()["$defs"][node["$ref"].rsplit("/", 1)[-1]]
+        elif "anyOf" in node:
+            options = [o for o in node["anyOf"] if o.get("type") != "null"]
+            optional = optional or len(options) < len(node["anyOf"])
+            node = {**{k: v for k, v in node.items() if k != "anyOf"}, **options[0]}
+        else:
+            return node, optional
+
+
+@functools.cache
+def field_spec(path: Path) -> FieldSpec:
+    """The schema's description of the scene field at path, e.g. ("liquid", "density") or
+    ("spawn", 0, "size", 1) (a component of a vector inherits the vector's text)."""
+    node: dict[str, Any] = _schema()
+    optional = False
+    described = node
+    for key in path:
+        node, _ = _resolve(node)
+        if isinstance(key, int):
+            if "prefixItems" in node:
+                node = node["prefixItems"][key]
+            else:
+                node = node["items"]
+        else:
+            node = node["properties"][key]
+            described = node
+        node, optional = _resolve(node)
+    description = described.get("description", "")
+    title = described.get("title", str(path[-1]))
+    return FieldSpec(
+        path=tuple(path),
+        title=title,
+        description=description,
+        unit=unit_of(description),
+        kind=node.get("type", "string"),
+        minimum=node.get("minimum"),
+        maximum=node.get("maximum"),
+        exclusive_minimum=node.get("exclusiveMinimum"),
+        exclusive_maximum=node.get("exclusiveMaximum"),
+        optional=optional,
+        choices=tuple(node.get("enum", ())),
+    )
+
+
+def get_path(data: Any, path: Sequence[str | int]) -> Any:
+    """The item at path in a Scene (or nested models, dicts, tuples); None where unset."""
+    for key in path:
+        if data is None:
+            return None
+        if isinstance(key, int):
+            data = data[key] if key < len(data) else None
+        elif isinstance(data, dict):
+            data = data.get(key)
+        else:
+            data = getattr(data, key)
+    return data
+
+
+def set_path(data: Any, path: Sequence[str | int], value: Any) -> Any:
+    """A copy of nested dicts/lists/tuples ``data`` with the item at path replaced."""
+    if not path:
+        return value
+    key, rest = path[0], path[1:]
+    if data is None and isinstance(key, str):  # an unset table ([cup], [machine]): add it
+        data = {}
+    if isinstance(data, dict):
+        out = dict(data)
+        out[key] = set_path(data.get(key), rest, value)
+        return out
+    items = list(data)
+    items[key] = set_path(items[key], rest, value)
+    return items
+
+
+_BOUNDS = {
+    "greater_than": ("more than", "gt"),
+    "greater_than_equal": ("at least", "ge"),
+    "less_than": ("less than", "lt"),
+    "less_than_equal": ("at most", "le"),
+}
+_TYPES = {
+    "finite_number": "must be a finite number",
+    "float_type": "must be a number",
+    "int_type": "must be a whole number",
+    "int_from_float": "must be a whole number",
+}
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Why the schema refused a change: where (loc, a path into the scene), what kind of
+    problem (pydantic's type) and its context."""
+
+    loc: Path
+    kind: str
+    ctx: dict[str, Any]
+    message: str  # pydantic's message
+
+    @classmethod
+    def of(cls, error: ValidationError) -> Problem:
+        e = error.errors()[0]
+        ctx = dict(e.get("ctx") or {})
+        loc = tuple(e["loc"])
+        if e["type"] == FIELD_ERROR:
+            loc = (*loc, ctx["field"])
+        return cls(loc, e["type"], ctx, e["msg"])
+
+    def words(self, scale: float = 1.0, unit: str = "") -> str:
+        """The problem in words, limits shown in the display unit (SI value × scale)."""
+        if self.kind in _BOUNDS:
+            words, key = _BOUNDS[self.kind]
+            u = f" {unit}" if unit else ""
+            return f"must be {words} {_fmt(float(self.ctx[key]) * scale)}{u}"
+        if self.kind == FIELD_ERROR:
+            return str(self.ctx["message"])
+        return _TYPES.get(self.kind, self.message)
+
+    def __str__(self) -> str:
+        where = ".".join(str(k) for k in self.loc)
+        return f"{where}: {self.words()}" if where else self.words()
+
+
+class SceneEditor(QObject):
+    """The scene the window edits. Scenes are immutable: every change validates a new one.
+
+    ``changed(scene)`` is emitted after each accepted change; ``dirty`` tells whether the
+    scene differs from the one last loaded or saved.
+    """
+
+    changed = Signal(object)
+
+    def __init__(self, scene: Scene, parent: QObject | None = None):
+        super().__init__(parent)
+        self.scene = scene
+        self._saved = scene
+
+    @property
+    def dirty(self) -> bool:
+        return self.scene != self._saved
+
+    def mark_saved(self) -> None:
+        self._saved = self.scene
+
+    def replace(self, scene: Scene, *, saved: bool = False) -> None:
+        self.scene = scene
+        if saved:
+            self._saved = scene
+        self.changed.emit(scene)
+
+    def try_edit(self, change: Callable[[dict], dict]) -> Problem | None:
+        """Apply change to the scene's data (a dict) and validate the result as a Scene: on
+        success the new scene replaces the old (None is returned); otherwise nothing changes
+        and the schema's reason is returned."""
+        data = self.scene.model_dump(mode="python")
+        try:
+            scene = Scene.model_validate(change(data))
+        except ValidationError as exc:
+            return Problem.of(exc)
+        if scene != self.scene:
+            self.replace(scene)
+        return None
+
+    def try_set(self, path: Path, value: Any) -> Problem | None:
+        """Set one field (a path into the scene, as for :func:`field_spec`)."""
+        return self.try_edit(lambda data: set_path(data, path, value))
+
+
+__all__ = [
+    "FieldSpec",
+    "Problem",
+    "SceneEditor",
+    "field_spec",
+    "get_path",
+    "set_path",
+    "unit_of",
+]

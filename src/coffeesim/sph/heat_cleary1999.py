@@ -1,0 +1,202 @@
+"""Heat: SPH heat conduction of Cleary & Monaghan (1999), "Conduction modelling using smoothed
+particle hydrodynamics", J. Comput. Phys. 148, 227-264, with Newton cooling to the walls and
+the air, and the temperature laws of the liquids' density and viscosity.
+
+Temperatures are in °C (the scene's unit), differences in K. Per particle i (mass m_i, specific
+heat capacity c_i, conductivity k_i):
+
+    m_i c_i dT_i/dt = sum_j w_ij (T_j - T_i) + h_w A_w,i (T_w,i - T_i) + h_a A_a,i (T_air - T_i)
+
+with Cleary & Monaghan's pair conductance (their eq. 8 times m_i c_i)
+w_ij = -4 V_i V_j k_i k_j/(k_i + k_j) x_ij.dW_ij/(r^2 + 0.01 h^2), V = m/rho: symmetric in i
+and j, so conduction conserves sum_i m_i c_i T_i to round-off, and the harmonic mean of k keeps
+the flux right across a jump of conductivity (milk against espresso). The loss terms use the
+scene's heat-transfer coefficients h_w (liquid to wall) and h_a (free surface to air)
+[W/(m^2 K)] and contact areas estimated per particle (``kernels.wall_air_contact``): a wall
+is a heat bath at its own temperature (the cup's, the air's for the rest); evaporation is
+not modelled. Explicit Euler, sub-stepped so that dt sum_j w_ij / (m_i c_i) <= 1/2 (no
+overshoot; at the conductivity of water and millimetre spacings the solver's step is far
+below that anyway: h^2/alpha = 110 s at h = 4 mm).
+
+Temperature laws (each liquid's preset values hold at its preset temperature T_ref):
+- density follows water's thermal expansion, rho(T) = rho_ref rho_w(T)/rho_w(T_ref), with
+  rho_w of Tanaka et al. (2001), Metrologia 38, 301 (0-40 °C; within 0.02 % of IAPWS-95 up to
+  90 °C). For milk this is an estimate (its fat expands a little more than water);
+- viscosity follows an Arrhenius law mu ∝ exp(E/(R T)) where the preset gives E/R (milk,
+  skimmed milk, cream: 2721.5 K, the fit of Bakshi & Smith 1984, J. Dairy Sci. 67, 1157,
+  measured 0-80 °C), else water's ratio mu_w(T)/mu_w(T_ref) with the Vogel equation
+  mu_w = 2.414e-5 Pa s 10^(247.8 K/(T - 140 K)) (within 2 % of IAPWS 2008 over 0-100 °C);
+- conductivity and heat capacity are taken constant (water's change by 8 % and 1 % over
+  20-90 °C).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import kernels
+from .boundary_akinci2012 import lattice_density_sum
+from .smoothing import cubic_dw
+from .surface_tension_akinci2013 import rest_wall_density
+
+if TYPE_CHECKING:
+    from .mixing_cleary1999 import LiquidMix
+    from .solver import Solver
+    from .state import ParticleState
+
+KELVIN = 273.15
+"""0 °C in K."""
+
+MAX_EULER_FRACTION = 0.5
+"""Largest dt sum_j w_ij / (m_i c_i) of one explicit sub-step (1 is the limit of monotone
+Euler; a half leaves room for the neighbourhood to change within the step)."""
+
+
+def water_density(t_celsius):
+    """Density of air-free water at 101.325 kPa [kg/m^3], Tanaka et al. (2001) eq. 1."""
+    t = np.asarray(t_celsius, dtype=np.float64)
+    a1, a2, a3, a4, a5 = -3.983035, 301.797, 522528.9, 69.34881, 999.974950
+    return a5 * (1.0 - (t + a1) ** 2 * (t + a2) / (a3 * (t + a4)))
+
+
+def water_viscosity(t_celsius):
+    """Dynamic viscosity of water [Pa s], Vogel equation 2.414e-5 10^(247.8/(T - 140)), T in K."""
+    t = np.asarray(t_celsius, dtype=np.float64) + KELVIN
+    return 2.414e-5 * 10.0 ** (247.8 / (t - 140.0))
+
+
+def density_at(density_ref: float, t_ref: float, t_celsius):
+    """A liquid's rest density [kg/m^3] at t_celsius, from its value at t_ref (water-like)."""
+    return density_ref * water_density(t_celsius) / water_density(t_ref)
+
+
+def viscosity_at(viscosity_ref: float, t_ref: float, activation: float | None, t_celsius):
+    """A liquid's dynamic viscosity [Pa s] at t_celsius from its value at t_ref: Arrhenius with
+    E/R = activation [K] when given, else water's ratio."""
+    t = np.asarray(t_celsius, dtype=np.float64)
+    if activation is not None:
+        return viscosity_ref * np.exp(activation * (1.0 / (t + KELVIN) - 1.0 / (t_ref + KELVIN)))
+    return viscosity_ref * water_viscosity(t) / water_viscosity(t_ref)
+
+
+def free_surface_gradient_sum(spacing: float, h: float) -> float:
+    """sum_i V_i |sum_j V_j dW_ij| per unit area [-] through the flat free surface of a cubic
+    lattice at the spacing (cubic spline): the factor that makes the colour-gradient estimate
+    of the air contact area exact on a flat surface (about 0.51 at h = 2 spacings; the
+    particles sample only the liquid side of the smoothed surface)."""
+    return _unit_free_surface_sum(round(h / spacing, 12))
+
+
+@cache
+def _unit_free_surface_sum(h: float) -> float:
+    # Spacing 1: layers a = 0, 1, ... below the surface; in-plane terms cancel by symmetry.
+    volume = 1.0 / lattice_density_sum(1.0, h, "cubic")
+    n = math.ceil(h) + 1
+    g = np.arange(-n, n + 1, dtype=np.float64)
+    gx, gz = np.meshgrid(g, g, indexing="ij")
+    total = 0.0
+    for a in range(n + 1):
+        normal = 0.0
+        for b in range(a + n + 1):
+            dy = float(a - b)
+            for r in np.sqrt(gx * gx + gz * gz + dy * dy).ravel():
+                if 1e-12 < r < h:
+                    normal += volume * cubic_dw(float(r), h) * dy / r
+        total += volume * abs(normal)
+    return total
+
+
+def pair_gradients(solver: Solver, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic-spline pair gradients of the solver's current neighbour lists of positions x [m]
+    (fluid, wall): the solver's own where it keeps them (DFSPH, WCSPH), else computed here
+    (the classic solver's poly6 has none)."""
+    nb = solver.nb
+    if nb.with_gradients:
+        return nb.ff_grad, nb.fb_grad
+    ff = np.empty((len(nb.ff_idx), 3))
+    kernels.cubic_pair_gradients(x, nb.ff_off, nb.ff_idx, x, nb.h, ff)
+    fb = np.empty((len(nb.fb_idx), 3))
+    kernels.cubic_pair_gradients(x, nb.fb_off, nb.fb_idx, solver.boundary.positions, nb.h, fb)
+    return ff, fb
+
+
+def explicit_substeps(dt: float, diagonal: np.ndarray, capacity: np.ndarray) -> int:
+    """Sub-steps of explicit Euler keeping dt_sub diagonal_i / capacity_i <= MAX_EULER_FRACTION."""
+    if len(diagonal) == 0:
+        return 1
+    worst = float(np.max(diagonal / capacity))
+    return max(1, math.ceil(dt * worst / MAX_EULER_FRACTION))
+
+
+class HeatConduction:
+    """Temperature field ``temperature`` [°C] of the particles (see the module docstring).
+
+    mix gives each particle's conductivity and heat capacity from its liquids; wall_temperature
+    [°C] (nb,) is the temperature of each boundary particle; spacing and h [m]."""
+
+    def __init__(
+        self,
+        mix: LiquidMix,
+        wall_temperature: np.ndarray,
+        air_temperature: float,
+        air_heat_transfer: float,
+        wall_heat_transfer: float,
+        spacing: float,
+        h: float,
+    ):
+        self.mix = mix
+        self.wall_temperature = np.ascontiguousarray(wall_temperature, dtype=np.float64)
+        self.air_temperature = float(air_temperature)
+        self.air_heat_transfer = float(air_heat_transfer)
+        self.wall_heat_transfer = float(wall_heat_transfer)
+        self.spacing = float(spacing)
+        self.h = float(h)
+        # The sum of V_b W_ib of liquid resting on a flat wall: one face of contact.
+        self.wall_rest = rest_wall_density(1.0, spacing, h)
+        self.air_flat = free_surface_gradient_sum(spacing, h)
+        self.lost = 0.0  # J given to walls and air so far (diagnostics; not checkpointed)
+
+    def contact(self, state: ParticleState, solver: Solver):
+        """(wall area [m^2], wall temperature [°C], air area [m^2]) per particle."""
+        nb = solver.neighbours(state)
+        ff_grad, fb_grad = pair_gradients(solver, state["x"])
+        n = len(state)
+        area_wall, t_wall, area_air = np.empty(n), np.empty(n), np.empty(n)
+        bnd = solver.boundary
+        kernels.wall_air_contact(
+            state["x"], state["mass"], state["density"], nb.ff_off, nb.ff_idx, ff_grad,
+            bnd.positions, bnd.volumes, self.wall_temperature, nb.fb_off, nb.fb_idx, fb_grad,
+            self.h, self.spacing, self.wall_rest, area_wall, t_wall, area_air,
+        )  # fmt: skip
+        area_air /= self.air_flat
+        return area_wall, t_wall, area_air, ff_grad
+
+    def advance(self, state: ParticleState, solver: Solver, dt: float) -> None:
+        """Conduction and losses over dt [s], explicit Euler in as many sub-steps as needed."""
+        if len(state) == 0:
+            return
+        t = state["temperature"]
+        k, cp = self.mix.thermal(state)
+        capacity = state["mass"] * cp  # J/K
+        area_wall, t_wall, area_air, ff_grad = self.contact(state, solver)
+        ga = self.air_heat_transfer * area_air  # W/K
+        gw = self.wall_heat_transfer * area_wall
+        nb = solver.nb
+        u = t.reshape(-1, 1)
+        rate = np.empty_like(u)
+        diagonal = np.empty(len(state))
+        x, m, rho = state["x"], state["mass"], state["density"]
+        args = (x, m, rho, k, nb.ff_off, nb.ff_idx, ff_grad, self.h)
+        kernels.diffusion_exchange(*args, u, rate, diagonal)
+        steps = explicit_substeps(dt, diagonal + ga + gw, capacity)
+        sub = dt / steps
+        for s in range(steps):
+            if s:
+                kernels.diffusion_exchange(*args, u, rate, diagonal)
+            loss = ga * (self.air_temperature - t) + gw * (t_wall - t)  # W, into the liquid
+            self.lost -= sub * float(loss.sum())
+            t += sub * (rate[:, 0] + loss) / capacity

@@ -1,0 +1,184 @@
+"""Mixing of liquids (coffeesim.sph.mixing_cleary1999): the SPH diffusion of the fractions
+against the analytic error-function profile, exact conservation of each liquid's mass, the
+mixing rules, the scene keys, and a milk pour into espresso that carries its fractions into
+the frames."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from coffeesim.scene import SceneError, loads_scene
+from coffeesim.scene.model import LiquidSettings
+from coffeesim.sim.cache import open_cache
+from coffeesim.sim.simulation import Simulation
+from coffeesim.sph.mixing_cleary1999 import LiquidMix, liquid_array_names
+from periodic_lattice import SPACING, PeriodicSlab
+
+MILK = LiquidSettings(preset="milk").resolve()
+ESPRESSO = LiquidSettings(preset="espresso").resolve()
+
+
+def test_slab_of_milk_against_coffee_follows_the_erf_profile_and_keeps_each_mass():
+    slab = PeriodicSlab(nx=40)
+    x0 = 20 * SPACING  # the interface: milk (liquid 1) left of it, coffee right
+    c = np.zeros((len(slab.x), 2))
+    c[:, 1] = slab.x[:, 0] < x0
+    c[:, 0] = 1.0 - c[:, 1]
+    d = 1e-6  # m^2/s
+    t_end = 9.0 * SPACING**2 / d  # diffusion length sqrt(D t) = 3 spacings
+    steps = 200
+    dt = t_end / steps
+    cond = slab.rho * d
+    real = slice(0, slab.n)
+    mass0 = (slab.m[real, None] * c[real]).sum(axis=0)
+    for _ in range(steps):
+        rate, diagonal = slab.exchange(cond, c)
+        assert dt * float((diagonal / slab.m).max()) < 1.0  # explicit Euler stays monotone
+        c[real] += (dt / slab.m[real])[:, None] * rate[real]
+        slab.sync(c)
+    exact = 0.5 * np.vectorize(math.erfc)((slab.x_axis - x0) / (2.0 * math.sqrt(d * t_end)))
+    error = float(np.abs(c[real, 1] - exact).max())  # relative to the jump of 1
+    assert error < 0.05, error
+    assert error > 1e-4  # the profile did change: this is a comparison, not a copy
+    mass = (slab.m[real, None] * c[real]).sum(axis=0)
+    np.testing.assert_allclose(mass, mass0, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(c[real].sum(axis=1), 1.0, rtol=0, atol=1e-14)
+
+
+def test_mixing_rules_for_density_viscosity_and_colour():
+    mix = LiquidMix([ESPRESSO, MILK], temperature_laws=False)
+    c = np.array([[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]])
+    props = mix.properties(c, None)
+    rho = props["rest_density"]
+    assert rho[0] == pytest.approx(ESPRESSO.density, rel=1e-14)
+    assert rho[1] == pytest.approx(MILK.density, rel=1e-14)
+    # Volumes add: half a kg of each makes 0.5/1020 + 0.5/1030 m^3 per kg.
+    assert rho[2] == pytest.approx(1.0 / (0.5 / ESPRESSO.density + 0.5 / MILK.density))
+    phi = props["phi"][2]
+    assert phi.sum() == pytest.approx(1.0) and phi[0] > 0.5  # espresso is the lighter one
+    mu = props["viscosity"][2]
+    assert mu == pytest.approx(ESPRESSO.viscosity ** phi[0] * MILK.viscosity ** phi[1])
+    colour = props["color"][2]
+    np.testing.assert_allclose(
+        colour, phi[0] * np.array(ESPRESSO.color) + phi[1] * np.array(MILK.color), rtol=1e-6
+    )
+
+
+def test_liquid_array_names_are_identifiers():
+    skim = LiquidSettings(preset="skimmed-milk").resolve()
+    thick = LiquidSettings(preset="milk", viscosity=0.01).resolve()
+    names = liquid_array_names([ESPRESSO, skim, MILK, thick])
+    assert names == [
+        "fraction_espresso",
+        "fraction_skimmed_milk",
+        "fraction_milk",
+        "fraction_milk_2",
+    ]
+    assert all(n.isidentifier() for n in names)
+
+
+def test_scene_keys_of_mixing():
+    one = loads_scene("[liquid]\npreset = 'espresso'")
+    assert len(one.liquids()) == 1 and not one.mixing_on
+    pour = "[[pour]]\nposition = [0, 0.1, 0]\ndiameter = 0.005\n"
+    two = loads_scene("[liquid]\npreset = 'espresso'\n" + pour + "liquid = 'milk'")
+    assert [liq.name for liq in two.liquids()] == ["espresso", "milk"] and two.mixing_on
+    same = loads_scene("[liquid]\npreset = 'milk'\n" + pour + "liquid = 'milk'")
+    assert len(same.liquids()) == 1
+    table = loads_scene(pour + "[pour.liquid]\npreset = 'milk'\nviscosity = 0.003")
+    assert table.liquids()[1].viscosity == 0.003
+    off = loads_scene(pour + "liquid = 'milk'\n[physics]\nmixing = false")
+    assert not off.mixing_on
+    with pytest.raises(SceneError, match=r"\[\[pour\]\] #1 liquid: unknown preset \"mlk\""):
+        loads_scene(pour + "liquid = 'mlk'")
+    with pytest.raises(SceneError, match=r"\[physics\] mixing_diffusivity"):
+        loads_scene("[physics]\nmixing_diffusivity = -1.0")
+
+
+def test_one_liquid_scene_carries_no_mixing_fields():
+    scene = loads_scene(
+        "[simulation]\nparticle_spacing = 0.02\n[[spawn]]\ncenter = [0, 0.1, 0]\n"
+        "size = [0.06, 0.06, 0.06]"
+    )
+    sim = Simulation(scene)
+    assert sim.mix is None and sim.solver.transport == ()
+    for name in ("fractions", "temperature", "rest_density", "viscosity"):
+        assert name not in sim.state
+    assert not any(k.startswith("fraction") or k == "temperature" for k in sim.frame_arrays())
+
+
+POUR_SCENE = """
+[simulation]
+particle_spacing = 0.004
+duration = 0.25
+fps = 20
+[liquid]
+preset = "espresso"
+[tank]
+min = [-0.03, 0.0, -0.03]
+max = [0.03, 0.1, 0.03]
+[table]
+enabled = false
+[[spawn]]
+center = [0.0, 0.012, 0.0]
+size = [0.056, 0.024, 0.056]
+[[pour]]
+position = [0.0, 0.06, 0.0]
+diameter = 0.012
+flow_rate = 3e-5
+liquid = "milk"
+[physics]
+mixing_diffusivity = 1e-4
+"""
+
+
+def test_milk_poured_into_espresso_carries_conserved_fractions_into_the_frames(tmp_path):
+    sim = Simulation(loads_scene(POUR_SCENE))
+    assert sim.warnings == []
+    summary = sim.run(tmp_path / "run")
+    assert summary.status == "finished" and summary.escaped == 0 and summary.emitted > 0
+    st = sim.state
+    c, m = st["fractions"], st["mass"]
+    m_milk = sim.solver.particle_mass(MILK.density)
+    m_espresso = sim.solver.particle_mass(ESPRESSO.density)
+    spawned = len(st) - summary.emitted
+    np.testing.assert_allclose((m * c[:, 1]).sum(), summary.emitted * m_milk, rtol=1e-12)
+    np.testing.assert_allclose((m * c[:, 0]).sum(), spawned * m_espresso, rtol=1e-12)
+    assert abs(c.sum(axis=1) - 1.0).max() < 1e-12
+    mixed = (c[:, 1] > 0.01) & (c[:, 1] < 0.99)
+    assert mixed.sum() > 20  # the raised diffusivity mixed milk into the espresso it met
+    # A mixed particle's rest density lies between the two liquids'.
+    rest = st["rest_density"][mixed]
+    assert (rest > ESPRESSO.density).all() and (rest < MILK.density).all()
+    frame = open_cache(tmp_path / "run")[-1]
+    assert {"fraction_espresso", "fraction_milk"} <= set(frame.extra)
+    assert "temperature" not in frame.extra  # no temperature given: heat stays off
+    order = np.argsort(st["id"])
+    np.testing.assert_array_equal(frame.extra["fraction_milk"], c[order, 1].astype(np.float32))
+    first = open_cache(tmp_path / "run")[0]
+    assert (first.extra["fraction_espresso"] == 1.0).all()
+    # The frames' colours are the mix: lighter than espresso where milk got in.
+    assert frame.colors[c[order, 1] > 0.5, 0].min() > ESPRESSO.color[0]
+
+
+def test_a_mixing_and_heat_run_resumes_byte_identically(tmp_path):
+    scene = loads_scene(
+        POUR_SCENE + "[[pour]]\nposition = [0.01, 0.06, 0.0]\ndiameter = 0.008\n"
+        "flow_rate = 1e-5\nliquid = 'milk'\ntemperature = 60.0\n"
+    )
+    assert scene.mixing_on and scene.heat_on
+    Simulation(scene).run(tmp_path / "whole")
+    stopped = Simulation(scene)
+    assert stopped.run(tmp_path / "parts", cancel=lambda: stopped.time > 0.1).status == "cancelled"
+    state = open_cache(tmp_path / "parts").state(-1)
+    for name in ("fractions", "temperature", "rest_density", "viscosity", "mass", "color"):
+        assert f"p_{name}" in state  # every particle field travels in the checkpoint
+    assert Simulation(scene).run(tmp_path / "parts", resume=True).status == "finished"
+
+    def frames(d):
+        return [p.read_bytes() for p in sorted((d / "frames").glob("*.npz"))]
+
+    assert frames(tmp_path / "parts") == frames(tmp_path / "whole")
