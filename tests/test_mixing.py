@@ -232,3 +232,86 @@ def test_mix_and_temperature_reach_the_exports(tmp_path):
     for name in names:
         np.testing.assert_array_equal(ply["vertex"][name], frame.extra[name])
         np.testing.assert_array_equal(vtp.point_data[name], frame.extra[name])
+
+
+# --- Density contrast (Solenthaler & Pajarola 2008 number-density form) ---------------------
+
+CONTRAST_TANK = """
+[simulation]
+particle_spacing = 0.008
+max_time_step = 0.001
+duration = 1.0
+[liquid]
+preset = "water"
+[tank]
+min = [0.0, 0.0, 0.0]
+max = [0.08, 0.2, 0.08]
+[table]
+enabled = false
+[[spawn]]
+center = [0.04, 0.08, 0.04]
+size = [0.08, 0.16, 0.08]
+[[pour]]  # only brings the second liquid into the scene: it starts after the test's time
+position = [0.04, 0.19, 0.04]
+diameter = 0.01
+start = 0.9
+liquid = {{ preset = "water", density = {density}, viscosity = 0.001 }}
+[physics]
+mixing = true
+"""
+
+
+def contrast_tank(density: float, select) -> tuple[Simulation, np.ndarray]:
+    """A tank of water whose particles where select(x) is true are made of a second
+    liquid of the given density [kg/m^3] (with that liquid's particle mass); returns
+    the simulation and those particles' ids. The fractions diffuse at the molecular default,
+    which moves nothing in a second."""
+    sim = Simulation(loads_scene(CONTRAST_TANK.format(density=density)))
+    st = sim.state
+    chosen = select(st["x"])
+    st["fractions"][chosen] = sim.mix.pure(1, int(chosen.sum()))
+    st["mass"][chosen] = sim.solver.particle_mass(density)
+    sim.mix.advance(st, sim.solver, 0.0)
+    return sim, st["id"][chosen].copy()
+
+
+def test_a_lattice_of_two_liquids_at_rest_has_each_ones_rest_density():
+    # Every other particle is 10 % lighter: the density of each is its own rest density (the
+    # usual sum_j m_j W_ij would read its neighbours' masses: 4 % off at this contrast).
+    s = 0.008
+    sim, _ = contrast_tank(900.0, lambda x: np.round(x / s - 0.5).astype(int).sum(axis=1) % 2 == 1)
+    st = sim.state
+    rho = sim.solver.compute_density(st)
+    rest = st["rest_density"]
+    assert set(np.round(np.unique(rest), 2)) == {900.0, 998.21}
+    x = st["x"]
+    interior = np.all((x > 2 * s) & (x < [0.08 - 2 * s, 0.16 - 2 * s, 0.08 - 2 * s]), axis=1)
+    assert interior.sum() > 100
+    np.testing.assert_allclose(rho[interior], rest[interior], rtol=1e-9)
+    near_wall = ~interior & (x[:, 1] < 0.16 - 2 * s)  # beside a wall, not at the surface
+    assert np.abs(rho[near_wall] / rest[near_wall] - 1.0).max() < 0.01
+
+
+@pytest.mark.parametrize(("density", "direction"), [(900.0, 1), (1100.0, -1)])
+def test_a_lighter_liquid_rises_and_a_heavier_one_sinks_in_water(density, direction):
+    # A 3 x 3 x 3 cm blob in the middle of the water column, 10 % lighter or heavier.
+    centre = np.array([0.04, 0.08, 0.04])
+    sim, ids = contrast_tank(density, lambda x: np.all(np.abs(x - centre) < 0.015, axis=1))
+    assert len(ids) == 64
+
+    def heights():
+        blob = np.isin(sim.state["id"], ids)
+        return sim.state["x"][blob, 1].mean(), sim.state["x"][~blob, 1].mean()
+
+    blob0, water0 = heights()
+    errors = []
+    while sim.time < 0.8:
+        errors.append(sim.step().density_error)
+    blob1, water1 = heights()
+    # Archimedes: the blob moves up (down) through the water by more than a spacing, while
+    # the water as a whole stays put. (A blob of water marked the same way moves 2 mm: the
+    # lattice the tank starts from settles and stirs; see the README's known limitations.)
+    moved = (blob1 - blob0) - (water1 - water0)
+    assert direction * moved > 0.008, moved
+    assert abs(water1 - water0) < 0.002
+    assert max(errors) <= 0.001 + 1e-12  # the pressure solve met its tolerance throughout

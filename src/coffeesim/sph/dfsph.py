@@ -1,6 +1,9 @@
 """Divergence-free SPH: Bender & Koschier (2015), "Divergence-free smoothed particle
 hydrodynamics", SCA 2015, and (2017) "Divergence-free SPH for incompressible and viscous
-fluids", IEEE TVCG 23(3). The default solver.
+fluids", IEEE TVCG 23(3), in the number-density form of Solenthaler & Pajarola (2008),
+"Density contrast SPH interfaces", SCA 2008 (``kernels.py``), so that liquids of different
+density (milk and espresso, hot and cold water) sink and float as Archimedes says. The default
+solver.
 
 A step, in the order of SPlisHSPlasH's TimeStepDFSPH:
 1. neighbours, densities rho_i and the factors alpha_i at the current positions;
@@ -36,19 +39,18 @@ class DFSPH(Solver):
 
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
         nb = self.neighbours(state)
-        rho = self.compute_density(state)
-        m = state["mass"]
+        self.compute_density(state)
         alpha = np.empty(len(state))
-        bnd = self.boundary
+        wall = self.wall_weights(state)
         kernels.dfsph_factor(
-            m, rho, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, nb.fb_off, nb.fb_idx, nb.fb_grad,
-            alpha,
+            state["mass"], nb.ff_off, nb.ff_idx, nb.ff_grad, self.boundary.psi, wall, nb.fb_off,
+            nb.fb_idx, nb.fb_grad, self.params.h, alpha,
         )  # fmt: skip
 
         # Step 2 uses the previous dt: the velocities it corrects came from that step.
         dt_prev = self.last_dt
         v = state["v"]
-        div_iter, _ = self._solve(state, alpha, dt_prev, divergence=True)
+        div_iter, _ = self._solve(state, alpha, wall, dt_prev, divergence=True)
 
         acc = self.non_pressure_acceleration(state)
         dt, limit = self.time_step(state, dt_max, sound=False)
@@ -57,7 +59,7 @@ class DFSPH(Solver):
         kv = state.ensure("kappa_v")
         kv *= dt_prev / dt  # kappa_v ~ 1/dt: keep the warm start's velocity change
 
-        iters, err = self._solve(state, alpha, dt, divergence=False)
+        iters, err = self._solve(state, alpha, self.wall_weights(state), dt, divergence=False)
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
         return StepInfo(
@@ -70,9 +72,13 @@ class DFSPH(Solver):
         )
 
     def _solve(
-        self, state: ParticleState, alpha: np.ndarray, dt: float, divergence: bool
-    ) -> tuple[int, float]:
-        """Jacobi iterations of one solve, warm-started: (iterations, final mean error)."""
+        self, state: ParticleState, alpha: np.ndarray, wall: np.ndarray, dt: float,
+        divergence: bool,
+    ) -> tuple[int, float]:  # fmt: skip
+        """Jacobi iterations of one solve, warm-started: (iterations, final mean error).
+
+        The unknown is P = p / delta^2 (kernels.py); the warm start keeps the stiffness
+        kappa = p / rho = P rho / m^2, which does not depend on the particle's mass."""
         p = self.params
         nb = self.nb
         bnd = self.boundary
@@ -80,9 +86,11 @@ class DFSPH(Solver):
         name = "kappa_v" if divergence else "kappa"
         kappa = state.ensure(name)
         rest = self.rest_densities(state)
-        k_over_rho = np.empty(len(state))
+        pn = np.empty(len(state))
         err = np.empty(len(state))
-        args = (m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, nb.fb_off, nb.fb_idx, nb.fb_grad)
+        args = (
+            m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, wall, nb.fb_off, nb.fb_idx, nb.fb_grad
+        )  # fmt: skip
 
         if divergence:
             tol = p.divergence_tolerance
@@ -95,11 +103,11 @@ class DFSPH(Solver):
             if divergence:
                 kernels.dfsph_divergence_iteration(
                     v, m, rho, alpha, *args[1:], dt, MIN_DIVERGENCE_NEIGHBOURS, kappa_out,
-                    k_over_rho, err,
+                    pn, err,
                 )  # fmt: skip
             else:
                 kernels.dfsph_density_iteration(
-                    v, m, rho, alpha, *args[1:], dt, rest, kappa_out, k_over_rho, err
+                    v, m, rho, alpha, *args[1:], dt, rest, kappa_out, pn, err
                 )
 
         # Warm start: apply part of the last step's pressure, then iterate on the remainder;
@@ -108,16 +116,17 @@ class DFSPH(Solver):
         kappa *= WARM_START
         residual(np.zeros_like(kappa))
         kappa[err <= 0.0] = 0.0
-        np.divide(kappa, rho, out=k_over_rho)
-        kernels.pressure_velocity_update(v, k_over_rho, *args, dt, 1.0)
+        p_per_kappa = m * m / rho
+        np.multiply(kappa, p_per_kappa, out=pn)
+        kernels.pressure_velocity_update(v, pn, *args, dt)
         iterations = 0
         while True:
             residual(kappa)
             error = float(err.sum()) / max(len(err), 1)
             if (iterations >= min_iter and error <= tol) or iterations >= p.max_iterations:
                 break
-            kernels.pressure_velocity_update(v, k_over_rho, *args, dt, 1.0)
+            kernels.pressure_velocity_update(v, pn, *args, dt)
             iterations += 1
         # The last residual evaluation added an increment that was not applied.
-        kappa -= k_over_rho * rho
+        kappa -= pn / p_per_kappa
         return iterations, error

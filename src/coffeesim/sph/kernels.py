@@ -117,17 +117,27 @@ def kernel_sum(x, offsets, indices, xs, weights, h, kernel_id, out):
 
 
 # ---------------------------------------------------------------------------------------------
-# DFSPH (Bender & Koschier 2015/2017)
+# DFSPH (Bender & Koschier 2015/2017) in the number-density form of Solenthaler & Pajarola
+# (2008): a particle's density is its own mass times the number density of its neighbourhood,
+# rho_i = m_i delta_i, delta_i = sum_j W_ij + w_i sum_b psi_b W_ib, and the pressure force is
+# F_i = -sum_j (P_i + P_j) dW_ij - w_i P_i sum_b psi_b dW_ib with P = p / delta^2. w_i [1/kg]
+# turns the walls' psi_b = rho0 V_b into the particle's number density: w_i = rho0_i / (rho0
+# m_i), Akinci's (2012) mirrored wall seen with the particle's own rest density. With one
+# mass for all this is the usual DFSPH exactly; where masses differ (liquids of different
+# density, a temperature) a particle no longer reads its neighbours' masses as its own
+# compression, and a lighter one is buoyed up.
 
 
 @njit(cache=True, parallel=True)
-def dfsph_factor(m, rho, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad, alpha):
-    """alpha_i = rho_i / (|sum_j m_j dW_ij + sum_b psi_b dW_ib|^2 + sum_j |m_j dW_ij|^2).
+def dfsph_factor(m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, h, alpha):
+    """alpha_i = 1 / (|sum_j dW_ij + w_i sum_b psi_b dW_ib|^2 + m_i sum_j |dW_ij|^2 / m_j).
 
-    The boundary enters the first sum only (its particles do not move). Particles with an
-    (almost) empty neighbourhood get alpha = 0 so they are never pressure-corrected.
+    The pressure increment that removes a density excess e_i is e_i alpha_i / dt^2 (P, see
+    above). The boundary enters the first sum only (its particles do not move). Particles
+    with an (almost) empty neighbourhood get alpha = 0 so they are never pressure-corrected.
     """
-    n = rho.shape[0]
+    n = m.shape[0]
+    tiny = 1e-6 / h**8  # a full neighbourhood gives about 10 / h^8
     for i in prange(n):
         gx = 0.0
         gy = 0.0
@@ -135,27 +145,33 @@ def dfsph_factor(m, rho, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad, 
         sq = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
-            mj = m[_u(ff_idx[k])]
-            ax = mj * ff_grad[k, 0]
-            ay = mj * ff_grad[k, 1]
-            az = mj * ff_grad[k, 2]
+            ax = ff_grad[k, 0]
+            ay = ff_grad[k, 1]
+            az = ff_grad[k, 2]
             gx += ax
             gy += ay
             gz += az
-            sq += ax * ax + ay * ay + az * az
+            sq += (ax * ax + ay * ay + az * az) / m[_u(ff_idx[k])]
+        bx = 0.0
+        by = 0.0
+        bz = 0.0
         for kk in range(fb_off[i], fb_off[i + 1]):
             k = _u(kk)
             b = _u(fb_idx[k])
-            gx += psi[b] * fb_grad[k, 0]
-            gy += psi[b] * fb_grad[k, 1]
-            gz += psi[b] * fb_grad[k, 2]
-        d = gx * gx + gy * gy + gz * gz + sq
-        alpha[i] = rho[i] / d if d > 1e-9 else 0.0
+            bx += psi[b] * fb_grad[k, 0]
+            by += psi[b] * fb_grad[k, 1]
+            bz += psi[b] * fb_grad[k, 2]
+        gx += wall[i] * bx
+        gy += wall[i] * by
+        gz += wall[i] * bz
+        d = gx * gx + gy * gy + gz * gz + m[i] * sq
+        alpha[i] = 1.0 / d if d > tiny else 0.0
 
 
 @njit(cache=True, inline="always")
-def _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad):
-    """D rho_i / Dt = sum_j m_j (v_i - v_j) . dW_ij + sum_b psi_b v_i . dW_ib (walls at rest)."""
+def _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad):
+    """D rho_i / Dt = m_i (sum_j (v_i - v_j) . dW_ij + w_i sum_b psi_b v_i . dW_ib), walls at
+    rest."""
     vx = v[i, 0]
     vy = v[i, 1]
     vz = v[i, 2]
@@ -163,97 +179,103 @@ def _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_gr
     for kk in range(ff_off[i], ff_off[i + 1]):
         k = _u(kk)
         j = _u(ff_idx[k])
-        s += m[j] * (
+        s += (
             (vx - v[j, 0]) * ff_grad[k, 0]
             + (vy - v[j, 1]) * ff_grad[k, 1]
             + (vz - v[j, 2]) * ff_grad[k, 2]
         )
+    sb = 0.0
     for kk in range(fb_off[i], fb_off[i + 1]):
         k = _u(kk)
-        s += psi[_u(fb_idx[k])] * (vx * fb_grad[k, 0] + vy * fb_grad[k, 1] + vz * fb_grad[k, 2])
-    return s
+        sb += psi[_u(fb_idx[k])] * (vx * fb_grad[k, 0] + vy * fb_grad[k, 1] + vz * fb_grad[k, 2])
+    return m[i] * (s + wall[i] * sb)
 
 
 @njit(cache=True, parallel=True)
 def pressure_velocity_update(
-    v, k_over_rho, m, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad, dt, boundary_scale
+    v, pn, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, dt
 ):
-    """v_i -= dt (sum_j m_j (k_i + k_j) dW_ij + s_b sum_b psi_b k_i dW_ib), k = kappa / rho.
+    """v_i -= dt / m_i (sum_j (P_i + P_j) dW_ij + w_i P_i sum_b psi_b dW_ib), P = pn (n,).
 
-    kappa/rho plays the role of p/rho^2 in the symmetric SPH pressure gradient, so the same
-    loop serves DFSPH (both solves) and WCSPH. Only k is read, so v is updated in place.
+    P = p / delta^2 [Pa m^6], the pressure over the squared number density (see above): the
+    same loop serves DFSPH (both solves) and WCSPH. Only P is read, so v is updated in place.
     """
     n = v.shape[0]
     for i in prange(n):
-        ki = k_over_rho[i]
+        pi = pn[i]
         ax = 0.0
         ay = 0.0
         az = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
-            j = _u(ff_idx[k])
-            c = m[j] * (ki + k_over_rho[j])
+            c = pi + pn[_u(ff_idx[k])]
             ax += c * ff_grad[k, 0]
             ay += c * ff_grad[k, 1]
             az += c * ff_grad[k, 2]
-        cb = boundary_scale * ki
+        bx = 0.0
+        by = 0.0
+        bz = 0.0
         for kk in range(fb_off[i], fb_off[i + 1]):
             k = _u(kk)
-            c = psi[_u(fb_idx[k])] * cb
-            ax += c * fb_grad[k, 0]
-            ay += c * fb_grad[k, 1]
-            az += c * fb_grad[k, 2]
-        v[i, 0] -= dt * ax
-        v[i, 1] -= dt * ay
-        v[i, 2] -= dt * az
+            c = psi[_u(fb_idx[k])]
+            bx += c * fb_grad[k, 0]
+            by += c * fb_grad[k, 1]
+            bz += c * fb_grad[k, 2]
+        cb = wall[i] * pi
+        s = dt / m[i]
+        v[i, 0] -= s * (ax + cb * bx)
+        v[i, 1] -= s * (ay + cb * by)
+        v[i, 2] -= s * (az + cb * bz)
 
 
 @njit(cache=True, parallel=True)
 def dfsph_density_iteration(
-    v, m, rho, alpha, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad, dt, rho0,
-    kappa, k_over_rho, err
+    v, m, rho, alpha, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, dt, rho0,
+    kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the constant-density solve.
 
-    Predicted density rho*_i = rho_i + dt D rho_i/Dt from the current v; the stiffness
-    increment dk = max(rho* - rho0_i, 0) / dt^2 * alpha_i goes to k_over_rho (dk / rho_i, used
-    by the velocity update) and accumulates into kappa (the warm start of the next step).
-    err_i = max(rho* - rho0_i, 0) / rho0_i, the relative compression. rho0 (n,) is each
-    particle's rest density (a mix of liquids, a temperature, or one value for all).
+    Predicted density rho*_i = rho_i + dt D rho_i/Dt from the current v; the pressure
+    increment dP = max(rho* - rho0_i, 0) alpha_i / dt^2 goes to pn (used by the velocity
+    update) and, as the stiffness kappa = p / rho = P rho / m^2, accumulates into kappa (the
+    warm start of the next step). err_i = max(rho* - rho0_i, 0) / rho0_i, the relative
+    compression. rho0 (n,) is each particle's rest density (a mix of liquids, a
+    temperature, or one value for all).
     """
     n = v.shape[0]
     inv_dt2 = 1.0 / (dt * dt)
     for i in prange(n):
-        s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad)
+        s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad)
         compression = max(rho[i] + dt * s - rho0[i], 0.0)
-        dk = compression * inv_dt2 * alpha[i]
-        kappa[i] += dk
-        k_over_rho[i] = dk / rho[i]
+        dp = compression * inv_dt2 * alpha[i]
+        kappa[i] += dp * rho[i] / (m[i] * m[i])
+        pn[i] = dp
         err[i] = compression / rho0[i]
 
 
 @njit(cache=True, parallel=True)
 def dfsph_divergence_iteration(
-    v, m, rho, alpha, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad, dt,
-    min_neighbours, kappa, k_over_rho, err
+    v, m, rho, alpha, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, dt,
+    min_neighbours, kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the divergence-free solve.
 
     Only compressing flow (D rho/Dt > 0) is corrected, and particles with fewer than
     min_neighbours fluid neighbours are skipped: near the free surface the deficient
     neighbourhood would otherwise make particles stick together (as in SPlisHSPlasH).
+    dP = max(D rho_i/Dt, 0) alpha_i / dt goes to pn and, as kappa, into kappa.
     err_i = max(D rho_i/Dt, 0) * dt / rho_i, the relative density change this step would cause.
     """
     n = v.shape[0]
     inv_dt = 1.0 / dt
     for i in prange(n):
-        s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, fb_off, fb_idx, fb_grad)
+        s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad)
         nb = (ff_off[i + 1] - ff_off[i]) + (fb_off[i + 1] - fb_off[i])
         if s < 0.0 or nb < min_neighbours:
             s = 0.0
-        dk = s * inv_dt * alpha[i]
-        kappa[i] += dk
-        k_over_rho[i] = dk / rho[i]
+        dp = s * inv_dt * alpha[i]
+        kappa[i] += dp * rho[i] / (m[i] * m[i])
+        pn[i] = dp
         err[i] = s * dt / rho[i]
 
 

@@ -118,21 +118,20 @@ class Neighbourhood:
     cubic-spline pair gradients (float32 (pairs, 3)) when the solver uses them.
 
     With the gradients come, from the same pass over the pairs, the two parts of the cubic
-    density: ``fluid_sum`` = sum_j m_j W_ij and ``wall_sum`` = sum_b psi_b W_ib (n,), for the
-    masses ``masses`` the lists were built with."""
+    number density: ``fluid_sum`` = sum_j W_ij [1/m^3] and ``wall_sum`` = sum_b psi_b W_ib
+    [kg/m^3] (n,)."""
 
     def __init__(self, h: float, boundary: BoundaryParticles, with_gradients: bool):
         self.h = h
         self.boundary = boundary
         self.with_gradients = with_gradients
         self.grid = NeighbourGrid(h)
-        self.masses = None
         self.valid = False
 
-    def update(self, x: np.ndarray, masses: np.ndarray) -> None:
+    def update(self, x: np.ndarray) -> None:
         # Let go of the last lists first: building the new ones beside them doubles the peak.
         self.ff_idx = self.ff_grad = self.fb_idx = self.fb_grad = None
-        self.masses = self.fluid_sum = self.wall_sum = None
+        self.fluid_sum = self.wall_sum = None
         self.grid.build(x)
         ff = self.grid.query(x)
         self.ff_off, self.ff_idx = ff.offsets, ff.indices
@@ -144,15 +143,15 @@ class Neighbourhood:
             self.ff_grad = np.empty((len(self.ff_idx), 3), dtype=np.float32)
             self.fluid_sum = np.empty(len(x))
             kernels.cubic_pairs(
-                x, self.ff_off, self.ff_idx, x, masses, self.h, self.ff_grad, self.fluid_sum
-            )
+                x, self.ff_off, self.ff_idx, x, np.ones(len(x)), self.h, self.ff_grad,
+                self.fluid_sum,
+            )  # fmt: skip
             self.fb_grad = np.empty((len(self.fb_idx), 3), dtype=np.float32)
             self.wall_sum = np.empty(len(x))
             kernels.cubic_pairs(
                 x, self.fb_off, self.fb_idx, self.boundary.positions, self.boundary.psi, self.h,
                 self.fb_grad, self.wall_sum,
             )  # fmt: skip
-            self.masses = masses
         self.valid = True
 
 
@@ -246,31 +245,42 @@ class Solver:
     # -- pieces -------------------------------------------------------------------------------
     def neighbours(self, state: ParticleState) -> Neighbourhood:
         if not self.nb.valid:
-            self.nb.update(state["x"], state["mass"])
+            self.nb.update(state["x"])
         return self.nb
 
+    def wall_weights(self, state: ParticleState) -> np.ndarray:
+        """w_i = rho0_i / (rho0 m_i) [1/kg] (n,): what turns the walls' psi_b = rho0 V_b into
+        particle i's number density (kernels.py, DFSPH): Akinci et al.'s (2012) mirrored wall
+        seen with the rest density of the liquid particle that sees it."""
+        if "rest_density" in state:
+            return state["rest_density"] / (self.params.rest_density * state["mass"])
+        return 1.0 / state["mass"]
+
     def compute_density(self, state: ParticleState) -> np.ndarray:
-        """rho_i = sum_j m_j W_ij + sum_b psi_b W_ib at the current positions [kg/m^3]."""
+        """rho_i = m_i (sum_j W_ij + w_i sum_b psi_b W_ib) at the current positions [kg/m^3].
+
+        The number-density form of Solenthaler & Pajarola (2008), "Density contrast SPH
+        interfaces", SCA 2008: a particle's own mass times how densely its neighbours pack.
+        With one mass for all it is the usual sum_j m_j W_ij; where liquids of different
+        density meet, the usual sum would read a light particle's heavy neighbours as its own
+        compression."""
         nb = self.neighbours(state)
         x, m = state["x"], state["mass"]
         rho = state.ensure("density")
-        kid = KERNELS[self.kernel]
-        if nb.masses is m:  # the cubic sums came with the gradients
-            rho[:] = nb.fluid_sum
-            wall = nb.wall_sum.copy()
+        if nb.with_gradients:  # the cubic sums came with the gradients
+            number, wall = nb.fluid_sum, nb.wall_sum
         else:
-            kernels.kernel_sum(x, nb.ff_off, nb.ff_idx, x, m, self.params.h, kid, rho)
-            wall = np.empty_like(rho)
+            kid = KERNELS[self.kernel]
+            number = np.empty(len(state))
+            kernels.kernel_sum(
+                x, nb.ff_off, nb.ff_idx, x, np.ones(len(x)), self.params.h, kid, number
+            )
+            wall = np.empty(len(state))
             kernels.kernel_sum(
                 x, nb.fb_off, nb.fb_idx, self.boundary.positions, self.boundary.psi,
                 self.params.h, kid, wall,
             )  # fmt: skip
-        if len(self.boundary):
-            if "rest_density" in state:
-                # Akinci et al. (2012): psi_b = rho0 V_b with the rest density of the liquid
-                # particle that sees the wall.
-                wall *= state["rest_density"] / self.params.rest_density
-            rho += wall
+        np.multiply(m, number + self.wall_weights(state) * wall, out=rho)
         return rho
 
     def non_pressure_acceleration(self, state: ParticleState) -> np.ndarray:

@@ -32,6 +32,7 @@ class WCSPH(Solver):
         p_over_rho2 = np.empty(len(state))
         kernels.tait_pressure_over_rho2(rho, p.rest_density, b, TAIT_EXPONENT, p_over_rho2)
         state.add("pressure", p_over_rho2 * rho * rho)
+        m = state["mass"]
 
         acc = self.non_pressure_acceleration(state)
         dt, limit = self.time_step(state, dt_max, sound=True)
@@ -39,10 +40,10 @@ class WCSPH(Solver):
         v = state["v"]
         v += dt * acc
         bnd = self.boundary
-        # The shared update subtracts dt * (pressure acceleration): the same symmetric sum.
+        # The shared update subtracts dt * (pressure acceleration), P = p / delta^2.
         kernels.pressure_velocity_update(
-            v, p_over_rho2, state["mass"], nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, nb.fb_off,
-            nb.fb_idx, nb.fb_grad, dt, 1.0,
+            v, p_over_rho2 * m * m, m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi,
+            self.wall_weights(state), nb.fb_off, nb.fb_idx, nb.fb_grad, dt,
         )  # fmt: skip
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
         hits = self.integrate_positions(state, dt)
