@@ -744,3 +744,28 @@ def test_the_view_colours_by_temperature_with_a_colour_bar(qtbot, window, tmp_pa
     assert tuple(liquid.scalar_range) == (20.0, 80.0)
     view.colour_by.setCurrentIndex(view.colour_by.findData("liquid"))
     assert not view.interactor.scalar_bars
+
+
+def test_opening_a_run_shows_its_scene_in_the_tabs_after_asking(qtbot, window, answers, tmp_path):
+    # A run of milk at 60 °C: opened, the tabs show its liquid; unsaved edits are asked about.
+    from coffeesim import Simulation, load_scene
+
+    path = tiny_scene_file(tmp_path, duration=0.05)
+    path.write_text(
+        path.read_text().replace('preset = "water"', 'preset = "milk"\ntemperature = 60.0')
+    )
+    Simulation(load_scene(path), base_dir=tmp_path).run(tmp_path / "run")
+    w = window
+    open_tab(qtbot, w, "General")
+    type_into(qtbot, w.duration, "0.3")  # an unsaved change
+    before = w.scene
+    answers["question"] = QMessageBox.StandardButton.Cancel
+    assert not w.open_run(tmp_path / "run")
+    assert w.scene == before and w.job_run is None  # nothing changed
+    answers["question"] = QMessageBox.StandardButton.Discard
+    assert w.open_run(tmp_path / "run")
+    assert w.scene == load_scene(path) and not w.editor.dirty
+    assert w.scene_path is None  # Save asks where: the run folder keeps its own copy
+    open_tab(qtbot, w, "Main")
+    assert w.temperature.edit.text() == "60"
+    assert w.viewport.frames == 2 and "Replaying" in w.status_text.text()

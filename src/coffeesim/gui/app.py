@@ -47,7 +47,16 @@ from PySide6.QtWidgets import (
 
 from ..colors import linear_to_srgb8, srgb_to_linear
 from ..geometry.machines import MACHINE_NAMES, builtin_machine
-from ..scene import LIQUID_PRESETS, ROASTS, Scene, SceneError, default_scene, load_scene, save_scene
+from ..scene import (
+    LIQUID_PRESETS,
+    ROASTS,
+    Scene,
+    SceneError,
+    default_scene,
+    load_scene,
+    loads_scene,
+    save_scene,
+)
 from ..sim.cache import OutputError, open_cache
 from ..sim.simulation import Progress
 from .forms import ChoiceField, NumberField, VectorField, fmt
@@ -89,8 +98,9 @@ file of your own (OBJ, STL, PLY, GLB; set its <i>Scale</i> to 0.001 if it was mo
 millimetres). Untick the cup's <i>Position</i> box to place the cup yourself.</p>
 <p><b>File</b> saves the scene as a TOML file that <code>coffeesim run scene.toml</code> runs the
 same way, and opens one (<i>Open recent</i> lists the last eight); <b>Open run folder</b> replays
-any run, from here or from the command line. <b>Export…</b> writes the last run's frames as
-particle files (PLY, VTK for ParaView) or surface meshes (OBJ, PLY), and <b>Render video…</b>
+any run, from here or from the command line, and shows its scene in the tabs.
+<b>Export…</b> writes the last run's frames as particle files (PLY, VTK for ParaView) or
+surface meshes (OBJ, PLY), and <b>Render video…</b>
 makes an MP4, GIF or PNG stills of it, each with a progress dialog you can cancel (a cancelled
 one leaves no partial file). The view's <i>Liquid</i> menu shows the particles or the liquid's
 surface, reconstructed for the frame shown. Each Simulate writes its frames into a new folder
@@ -978,7 +988,15 @@ class MainWindow(QMainWindow):
         )
         name = self.scene_path.name if self.scene_path else "new scene"
         self.setWindowTitle(f"coffeesim — {name}{' *' if self.editor.dirty else ''}")
-        geometry = (
+        geometry = self._geometry_of(scene)
+        if geometry != self._geometry and not self.running:
+            self._geometry = geometry
+            self.update_preview()
+
+    @staticmethod
+    def _geometry_of(scene: Scene) -> tuple:
+        """What the 3D preview is drawn from: a change redraws it."""
+        return (
             scene.cup,
             scene.machine,
             scene.table,
@@ -987,9 +1005,6 @@ class MainWindow(QMainWindow):
             scene.pour,
             scene.simulation.particle_spacing,
         )
-        if geometry != self._geometry and not self.running:
-            self._geometry = geometry
-            self.update_preview()
 
     def _thumbnail_ready(self, kind: str, name: str, path: str) -> None:
         gallery = self.cup if kind == "cup" else self.machine
@@ -1110,8 +1125,12 @@ class MainWindow(QMainWindow):
             self.open_run(path)
 
     def open_run(self, path: str | Path) -> bool:
+        """Replays a run folder and shows its scene in the tabs, so that what is played is
+        what the tabs say (unsaved changes to the scene shown are asked about first)."""
         if self.running:
             self.show_message("A simulation is running", "Cancel it first, then open the run.")
+            return False
+        if not self._confirm_discard():
             return False
         try:
             cache = self.viewport.open_run(path)
@@ -1120,7 +1139,21 @@ class MainWindow(QMainWindow):
             return False
         self.job_run = cache.path
         self._update_run_actions()
-        self.status_text.setText(f"Replaying {cache.path}: {len(cache)} frames ({cache.status})")
+        note = ""
+        try:
+            scene = loads_scene(cache.scene_toml)
+        except SceneError as exc:  # a run of an older version: replay it all the same
+            note = f"; its scene is not shown in the tabs: {exc}"
+        else:
+            # The run folder keeps the scene; Save asks where to put a copy. The view keeps
+            # the run, not a preview of its scene.
+            self.scene_path = None
+            self._geometry = self._geometry_of(scene)
+            self.preview_error = None
+            self.editor.replace(scene, saved=True)
+        self.status_text.setText(
+            f"Replaying {cache.path}: {len(cache)} frames ({cache.status}){note}"
+        )
         return True
 
     def show_message(self, title: str, text: str, icon=QMessageBox.Icon.Warning) -> QMessageBox:
