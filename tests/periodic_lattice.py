@@ -36,8 +36,8 @@ class PeriodicSlab:
         extra = len(self.x) - self.n
         self.off = np.concatenate([nl.offsets, np.full(extra, nl.offsets[-1])]).astype(np.int64)
         self.idx = nl.indices
-        self.grad = np.empty((len(self.idx), 3))
-        kernels.cubic_pair_gradients(self.x, self.off, self.idx, self.x, H, self.grad)
+        self.g = np.empty(len(self.idx), dtype=np.float32)  # W'(r)/r of each pair
+        kernels.cubic_gradient_factors(self.x, self.off, self.idx, self.x, H, self.g)
         self.mass_per_density = 1.0 / lattice_density_sum(s, H, "cubic")  # m^3
         self.rho = np.full(len(self.x), float(rest_density))
         self.m = self.rho * self.mass_per_density
@@ -51,6 +51,6 @@ class PeriodicSlab:
         rate = np.empty_like(u)
         diagonal = np.empty(len(self.x))
         kernels.diffusion_exchange(
-            self.x, self.m, self.rho, cond, self.off, self.idx, self.grad, H, u, rate, diagonal
+            self.x, self.m, self.rho, cond, self.off, self.idx, self.g, H, u, rate, diagonal
         )
         return rate, diagonal

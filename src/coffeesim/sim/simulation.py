@@ -67,7 +67,7 @@ ESCAPE_DISTANCE = 1.0
 and counted as escaped (e.g. liquid that ran off the edge of the table)."""
 
 # Memory per particle, measured on the dam-break benchmark and rounded up: the state,
-# neighbour lists with pair gradients (about 33 neighbours at h = 2 spacings) and solver
+# neighbour lists with per-pair gradient factors (about 33 neighbours at h = 2 spacings) and solver
 # scratch arrays. Boundary particles keep only positions, volumes and their grid.
 BYTES_PER_FLUID_PARTICLE = 2000
 BYTES_PER_BOUNDARY_PARTICLE = 200

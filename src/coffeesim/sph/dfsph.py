@@ -38,14 +38,10 @@ class DFSPH(Solver):
     name = "dfsph"
 
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
-        nb = self.neighbours(state)
         self.compute_density(state)
         alpha = np.empty(len(state))
         wall = self.wall_weights(state)
-        kernels.dfsph_factor(
-            state["mass"], nb.ff_off, nb.ff_idx, nb.ff_grad, self.boundary.psi, wall, nb.fb_off,
-            nb.fb_idx, nb.fb_grad, self.params.h, alpha,
-        )  # fmt: skip
+        kernels.dfsph_factor(*self.pair_arguments(state, wall), self.params.h, alpha)
 
         # Step 2 uses the previous dt: the velocities it corrects came from that step.
         dt_prev = self.last_dt
@@ -80,17 +76,13 @@ class DFSPH(Solver):
         The unknown is P = p / delta^2 (kernels.py); the warm start keeps the stiffness
         kappa = p / rho = P rho / m^2, which does not depend on the particle's mass."""
         p = self.params
-        nb = self.nb
-        bnd = self.boundary
         v, m, rho = state["v"], state["mass"], state["density"]
         name = "kappa_v" if divergence else "kappa"
         kappa = state.ensure(name)
         rest = self.rest_densities(state)
         pn = np.empty(len(state))
         err = np.empty(len(state))
-        args = (
-            m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi, wall, nb.fb_off, nb.fb_idx, nb.fb_grad
-        )  # fmt: skip
+        pairs = self.pair_arguments(state, wall)
 
         if divergence:
             tol = p.divergence_tolerance
@@ -102,13 +94,10 @@ class DFSPH(Solver):
         def residual(kappa_out):
             if divergence:
                 kernels.dfsph_divergence_iteration(
-                    v, m, rho, alpha, *args[1:], dt, MIN_DIVERGENCE_NEIGHBOURS, kappa_out,
-                    pn, err,
-                )  # fmt: skip
-            else:
-                kernels.dfsph_density_iteration(
-                    v, m, rho, alpha, *args[1:], dt, rest, kappa_out, pn, err
+                    v, rho, alpha, *pairs, dt, MIN_DIVERGENCE_NEIGHBOURS, kappa_out, pn, err
                 )
+            else:
+                kernels.dfsph_density_iteration(v, rho, alpha, *pairs, dt, rest, kappa_out, pn, err)
 
         # Warm start: apply part of the last step's pressure, then iterate on the remainder;
         # only where the liquid is compressing now (as SPlisHSPlasH does). A drop that hit
@@ -118,14 +107,14 @@ class DFSPH(Solver):
         kappa[err <= 0.0] = 0.0
         p_per_kappa = m * m / rho
         np.multiply(kappa, p_per_kappa, out=pn)
-        kernels.pressure_velocity_update(v, pn, *args, dt)
+        kernels.pressure_velocity_update(v, pn, *pairs, dt)
         iterations = 0
         while True:
             residual(kappa)
             error = float(err.sum()) / max(len(err), 1)
             if (iterations >= min_iter and error <= tol) or iterations >= p.max_iterations:
                 break
-            kernels.pressure_velocity_update(v, pn, *args, dt)
+            kernels.pressure_velocity_update(v, pn, *pairs, dt)
             iterations += 1
         # The last residual evaluation added an increment that was not applied.
         kappa -= pn / p_per_kappa

@@ -150,17 +150,18 @@ def _unit_free_surface_sum(h: float) -> float:
     return total
 
 
-def pair_gradients(solver: Solver, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cubic-spline pair gradients of the solver's current neighbour lists of positions x [m]
-    (fluid, wall): the solver's own where it keeps them (DFSPH, WCSPH), else computed here
-    (the classic solver's poly6 has none)."""
+def gradient_factors(solver: Solver, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cubic spline's g = W'(r)/r [1/m^5] (float32) of each pair of the solver's current
+    neighbour lists of positions x [m] (fluid, wall; the pair gradient is g x_ij, see
+    kernels.py): the solver's own where it keeps them (DFSPH, WCSPH), else computed here (the
+    classic solver's poly6 has none)."""
     nb = solver.nb
     if nb.with_gradients:
-        return nb.ff_grad, nb.fb_grad
-    ff = np.empty((len(nb.ff_idx), 3))
-    kernels.cubic_pair_gradients(x, nb.ff_off, nb.ff_idx, x, nb.h, ff)
-    fb = np.empty((len(nb.fb_idx), 3))
-    kernels.cubic_pair_gradients(x, nb.fb_off, nb.fb_idx, solver.boundary.positions, nb.h, fb)
+        return nb.ff_g, nb.fb_g
+    ff = np.empty(len(nb.ff_idx), dtype=np.float32)
+    kernels.cubic_gradient_factors(x, nb.ff_off, nb.ff_idx, x, nb.h, ff)
+    fb = np.empty(len(nb.fb_idx), dtype=np.float32)
+    kernels.cubic_gradient_factors(x, nb.fb_off, nb.fb_idx, solver.boundary.positions, nb.h, fb)
     return ff, fb
 
 
@@ -206,20 +207,20 @@ class HeatConduction:
         self.lost = 0.0  # J the liquid gave to walls and air so far (diagnostics)
 
     def contact(self, state: ParticleState, solver: Solver):
-        """(wall area [m^2], the cup's share of it [-], air area [m^2], fluid pair gradients)
-        per particle."""
+        """(wall area [m^2], the cup's share of it [-], air area [m^2]) per particle, and the
+        fluid pairs' gradient factors."""
         nb = solver.neighbours(state)
-        ff_grad, fb_grad = pair_gradients(solver, state["x"])
+        ff_g, fb_g = gradient_factors(solver, state["x"])
         n = len(state)
         area_wall, cup_share, area_air = np.empty(n), np.empty(n), np.empty(n)
         bnd = solver.boundary
         kernels.wall_air_contact(
-            state["x"], state["mass"], state["density"], nb.ff_off, nb.ff_idx, ff_grad,
-            bnd.positions, bnd.volumes, self.cup_walls, nb.fb_off, nb.fb_idx, fb_grad,
+            state["x"], state["mass"], state["density"], nb.ff_off, nb.ff_idx, ff_g,
+            bnd.positions, bnd.volumes, self.cup_walls, nb.fb_off, nb.fb_idx, fb_g,
             self.h, self.spacing, self.wall_rest, area_wall, cup_share, area_air,
         )  # fmt: skip
         area_air /= self.air_flat
-        return area_wall, cup_share, area_air, ff_grad
+        return area_wall, cup_share, area_air, ff_g
 
     def advance(self, state: ParticleState, solver: Solver, dt: float) -> None:
         """Conduction and losses over dt [s], explicit Euler in as many sub-steps as needed."""
@@ -228,7 +229,7 @@ class HeatConduction:
         t = state["temperature"]
         k, cp = self.mix.thermal(state)
         capacity = state["mass"] * cp  # J/K
-        area_wall, cup_share, area_air, ff_grad = self.contact(state, solver)
+        area_wall, cup_share, area_air, ff_g = self.contact(state, solver)
         ga = self.air_heat_transfer * area_air  # W/K
         gw = self.wall_heat_transfer * area_wall
         g_cup = gw * cup_share  # W/K, liquid to cup
@@ -239,7 +240,7 @@ class HeatConduction:
         rate = np.empty_like(u)
         diagonal = np.empty(len(state))
         x, m, rho = state["x"], state["mass"], state["density"]
-        args = (x, m, rho, k, nb.ff_off, nb.ff_idx, ff_grad, self.h)
+        args = (x, m, rho, k, nb.ff_off, nb.ff_idx, ff_g, self.h)
         kernels.diffusion_exchange(*args, u, rate, diagonal)
         steps = explicit_substeps(dt, diagonal + ga + gw, capacity)
         if cup is not None:

@@ -3,12 +3,25 @@
 Every loop gathers: particle i reads its neighbours and writes only its own entries, so
 results are identical with one thread or many and from run to run. Neighbourhoods come as
 CSR lists (``offsets``, ``indices``) built once per step by ``coffeesim.sph.neighbours``:
-``ff_*`` are fluid-fluid pairs (self included), ``fb_*`` fluid-boundary pairs. Pair
-gradients of the cubic spline are precomputed per pair (``*_grad``, shape (pairs, 3)) since
-every pressure iteration reuses them; they are stored as float32 (12 bytes a pair instead
-of 24: they are the largest arrays of a step, and a pressure iteration is bound by reading
-them), while every sum is accumulated in float64. Reductions (errors, maxima) are returned
-as per-particle arrays and summed by the caller with numpy, which keeps sums reproducible.
+``ff_*`` are fluid-fluid pairs (self included), ``fb_*`` fluid-boundary pairs. Reductions
+(errors, maxima) are returned as per-particle arrays and summed by the caller with numpy,
+which keeps sums reproducible.
+
+Pair gradients. Of each pair only the cubic spline's gradient factor g_ij = W'(r_ij) / r_ij
+[1/m^5] is stored (``ff_g``, ``fb_g``: float32, 4 bytes a pair), computed with the densities
+in one pass per step (``cubic_pairs``); a loop that needs the gradient rebuilds it from the
+positions, nabla_i W_ij = g_ij (x_i - x_j), and nabla_i W_ib = g_ib (x_i - xb_b) against the
+wall particles xb. The pressure iterations (``dfsph_*``, ``pressure_velocity_update``) stream
+the pair arrays once per pass: the gradient stored as float32 (pairs, 3) made 16 bytes a pair
+with the 4-byte index, g makes 8. The positions x_j they read instead are rows near x_i's,
+already in cache: the particles are Z-ordered. Measured at 54,000 particles (1.5 M
+fluid pairs, 2-core Xeon, 2026-12-15): the pair arrays 17.8 -> 5.9 MiB; on one core a pass
+costs the same either way (density residual 3.4 ms, velocity update 2.6 ms: there the loops
+are bound by their arithmetic, not by the stream), but the 0.2 s dam break with 2 threads
+ran 18-36 % faster, 5 of 5 alternating runs (benchmarks/README.md). The positions do not
+change between the lists' build and their last use (``integrate_positions`` invalidates
+the lists), so this is the stored gradient up to the float32 rounding of g; the direction is
+float64, more accurate than the float32 components were. Every sum is accumulated in float64.
 
 Inner loops index with unsigned integers (``_u(k)``, ``_u(ff_idx[k])``): numba then leaves
 out its negative-index wrap-around, which roughly halves the time of a pass over the pairs
@@ -41,8 +54,9 @@ _u = np.uintp
 
 
 @njit(cache=True, parallel=True)
-def cubic_pair_gradients(x, offsets, indices, xs, h, out):
-    """Cubic-spline gradient nabla_i W(x_i - xs_j) of every CSR pair, into out (pairs, 3)."""
+def cubic_gradient_factors(x, offsets, indices, xs, h, out):
+    """g = W'(r) / r [1/m^5] of the cubic spline for every CSR pair (r = |x_i - xs_j|), into
+    out (pairs,), float32: the pair gradient is nabla_i W(x_i - xs_j) = g (x_i - xs_j)."""
     n = x.shape[0]
     tiny = 1e-12 * h
     for i in prange(n):
@@ -56,16 +70,13 @@ def cubic_pair_gradients(x, offsets, indices, xs, h, out):
             dy = yi - xs[j, 1]
             dz = zi - xs[j, 2]
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            g = cubic_dw(r, h) / r if r > tiny else 0.0
-            out[k, 0] = g * dx
-            out[k, 1] = g * dy
-            out[k, 2] = g * dz
+            out[k] = cubic_dw(r, h) / r if r > tiny else 0.0
 
 
 @njit(cache=True, parallel=True)
-def cubic_pairs(x, offsets, indices, xs, weights, h, grad, sums):
-    """cubic_pair_gradients and kernel_sum (cubic) in one pass over the pairs: grad (pairs, 3)
-    gets nabla_i W(x_i - xs_j), sums_i = sum_j weights_j W(|x_i - xs_j|) (n,).
+def cubic_pairs(x, offsets, indices, xs, weights, h, g, sums):
+    """cubic_gradient_factors and kernel_sum (cubic) in one pass over the pairs: g (pairs,)
+    gets W'(r)/r of each pair, sums_i = sum_j weights_j W(|x_i - xs_j|) (n,).
 
     One distance per pair serves both, so a step's densities come with its gradients."""
     n = x.shape[0]
@@ -83,10 +94,7 @@ def cubic_pairs(x, offsets, indices, xs, weights, h, grad, sums):
             dz = zi - xs[j, 2]
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
             s += weights[j] * cubic_w(r, h)
-            g = cubic_dw(r, h) / r if r > tiny else 0.0
-            grad[k, 0] = g * dx
-            grad[k, 1] = g * dy
-            grad[k, 2] = g * dz
+            g[k] = cubic_dw(r, h) / r if r > tiny else 0.0
         sums[i] = s
 
 
@@ -129,38 +137,45 @@ def kernel_sum(x, offsets, indices, xs, weights, h, kernel_id, out):
 
 
 @njit(cache=True, parallel=True)
-def dfsph_factor(m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, h, alpha):
+def dfsph_factor(x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, h, alpha):
     """alpha_i = 1 / (|sum_j dW_ij + w_i sum_b psi_b dW_ib|^2 + m_i sum_j |dW_ij|^2 / m_j).
 
-    The pressure increment that removes a density excess e_i is e_i alpha_i / dt^2 (P, see
-    above). The boundary enters the first sum only (its particles do not move). Particles
-    with an (almost) empty neighbourhood get alpha = 0 so they are never pressure-corrected.
+    dW_ij = g_ij (x_i - x_j), dW_ib = g_ib (x_i - xb_b) (the module docstring). The pressure
+    increment that removes a density excess e_i is e_i alpha_i / dt^2 (P, see above). The
+    boundary enters the first sum only (its particles do not move). Particles with an
+    (almost) empty neighbourhood get alpha = 0 so they are never pressure-corrected.
     """
     n = m.shape[0]
     tiny = 1e-6 / h**8  # a full neighbourhood gives about 10 / h^8
     for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1]
+        zi = x[i, 2]
         gx = 0.0
         gy = 0.0
         gz = 0.0
         sq = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
-            ax = ff_grad[k, 0]
-            ay = ff_grad[k, 1]
-            az = ff_grad[k, 2]
+            j = _u(ff_idx[k])
+            g = ff_g[k]
+            ax = g * (xi - x[j, 0])
+            ay = g * (yi - x[j, 1])
+            az = g * (zi - x[j, 2])
             gx += ax
             gy += ay
             gz += az
-            sq += (ax * ax + ay * ay + az * az) / m[_u(ff_idx[k])]
+            sq += (ax * ax + ay * ay + az * az) / m[j]
         bx = 0.0
         by = 0.0
         bz = 0.0
         for kk in range(fb_off[i], fb_off[i + 1]):
             k = _u(kk)
             b = _u(fb_idx[k])
-            bx += psi[b] * fb_grad[k, 0]
-            by += psi[b] * fb_grad[k, 1]
-            bz += psi[b] * fb_grad[k, 2]
+            c = psi[b] * fb_g[k]
+            bx += c * (xi - xb[b, 0])
+            by += c * (yi - xb[b, 1])
+            bz += c * (zi - xb[b, 2])
         gx += wall[i] * bx
         gy += wall[i] * by
         gz += wall[i] * bz
@@ -169,9 +184,12 @@ def dfsph_factor(m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad,
 
 
 @njit(cache=True, inline="always")
-def _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad):
+def _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g):
     """D rho_i / Dt = m_i (sum_j (v_i - v_j) . dW_ij + w_i sum_b psi_b v_i . dW_ib), walls at
-    rest."""
+    rest; dW_ij = g_ij (x_i - x_j), dW_ib = g_ib (x_i - xb_b)."""
+    xi = x[i, 0]
+    yi = x[i, 1]
+    zi = x[i, 2]
     vx = v[i, 0]
     vy = v[i, 1]
     vz = v[i, 2]
@@ -179,48 +197,57 @@ def _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx,
     for kk in range(ff_off[i], ff_off[i + 1]):
         k = _u(kk)
         j = _u(ff_idx[k])
-        s += (
-            (vx - v[j, 0]) * ff_grad[k, 0]
-            + (vy - v[j, 1]) * ff_grad[k, 1]
-            + (vz - v[j, 2]) * ff_grad[k, 2]
+        s += ff_g[k] * (
+            (vx - v[j, 0]) * (xi - x[j, 0])
+            + (vy - v[j, 1]) * (yi - x[j, 1])
+            + (vz - v[j, 2]) * (zi - x[j, 2])
         )
     sb = 0.0
     for kk in range(fb_off[i], fb_off[i + 1]):
         k = _u(kk)
-        sb += psi[_u(fb_idx[k])] * (vx * fb_grad[k, 0] + vy * fb_grad[k, 1] + vz * fb_grad[k, 2])
+        b = _u(fb_idx[k])
+        sb += (psi[b] * fb_g[k]) * (
+            vx * (xi - xb[b, 0]) + vy * (yi - xb[b, 1]) + vz * (zi - xb[b, 2])
+        )
     return m[i] * (s + wall[i] * sb)
 
 
 @njit(cache=True, parallel=True)
 def pressure_velocity_update(
-    v, pn, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, dt
-):
+    v, pn, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, dt
+):  # fmt: skip
     """v_i -= dt / m_i (sum_j (P_i + P_j) dW_ij + w_i P_i sum_b psi_b dW_ib), P = pn (n,).
 
     P = p / delta^2 [Pa m^6], the pressure over the squared number density (see above): the
-    same loop serves DFSPH (both solves) and WCSPH. Only P is read, so v is updated in place.
+    same loop serves DFSPH (both solves) and WCSPH. dW_ij = g_ij (x_i - x_j), dW_ib = g_ib
+    (x_i - xb_b). Only P is read, so v is updated in place.
     """
     n = v.shape[0]
     for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1]
+        zi = x[i, 2]
         pi = pn[i]
         ax = 0.0
         ay = 0.0
         az = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
-            c = pi + pn[_u(ff_idx[k])]
-            ax += c * ff_grad[k, 0]
-            ay += c * ff_grad[k, 1]
-            az += c * ff_grad[k, 2]
+            j = _u(ff_idx[k])
+            c = (pi + pn[j]) * ff_g[k]
+            ax += c * (xi - x[j, 0])
+            ay += c * (yi - x[j, 1])
+            az += c * (zi - x[j, 2])
         bx = 0.0
         by = 0.0
         bz = 0.0
         for kk in range(fb_off[i], fb_off[i + 1]):
             k = _u(kk)
-            c = psi[_u(fb_idx[k])]
-            bx += c * fb_grad[k, 0]
-            by += c * fb_grad[k, 1]
-            bz += c * fb_grad[k, 2]
+            b = _u(fb_idx[k])
+            c = psi[b] * fb_g[k]
+            bx += c * (xi - xb[b, 0])
+            by += c * (yi - xb[b, 1])
+            bz += c * (zi - xb[b, 2])
         cb = wall[i] * pi
         s = dt / m[i]
         v[i, 0] -= s * (ax + cb * bx)
@@ -230,7 +257,7 @@ def pressure_velocity_update(
 
 @njit(cache=True, parallel=True)
 def dfsph_density_iteration(
-    v, m, rho, alpha, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, dt, rho0,
+    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, dt, rho0,
     kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the constant-density solve.
@@ -245,7 +272,7 @@ def dfsph_density_iteration(
     n = v.shape[0]
     inv_dt2 = 1.0 / (dt * dt)
     for i in prange(n):
-        s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad)
+        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g)
         compression = max(rho[i] + dt * s - rho0[i], 0.0)
         dp = compression * inv_dt2 * alpha[i]
         kappa[i] += dp * rho[i] / (m[i] * m[i])
@@ -255,7 +282,7 @@ def dfsph_density_iteration(
 
 @njit(cache=True, parallel=True)
 def dfsph_divergence_iteration(
-    v, m, rho, alpha, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad, dt,
+    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, dt,
     min_neighbours, kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the divergence-free solve.
@@ -269,7 +296,7 @@ def dfsph_divergence_iteration(
     n = v.shape[0]
     inv_dt = 1.0 / dt
     for i in prange(n):
-        s = _density_rate_i(i, v, m, ff_off, ff_idx, ff_grad, psi, wall, fb_off, fb_idx, fb_grad)
+        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g)
         nb = (ff_off[i + 1] - ff_off[i]) + (fb_off[i + 1] - fb_off[i])
         if s < 0.0 or nb < min_neighbours:
             s = 0.0
@@ -300,12 +327,13 @@ def tait_pressure_over_rho2(rho, rho0, stiffness_b, exponent, out):
 
 @njit(cache=True, parallel=True)
 def viscosity_morris(
-    x, v, m, rho, ff_off, ff_idx, ff_grad, xb, psi, friction, fb_off, fb_idx, fb_grad, nu,
-    nu_wall, wall_factor, h, rho0, acc
+    x, v, m, rho, ff_off, ff_idx, ff_g, xb, psi, friction, fb_off, fb_idx, fb_g, nu, nu_wall,
+    wall_factor, h, rho0, acc
 ):  # fmt: skip
     """Adds the Morris et al. (1997) viscosity to acc [m/s^2].
 
-    a_i = 2(d+2) nu sum_j (m_j/rho_j) (v_ij . x_ij)/(r^2 + 0.01 h^2) dW_ij, d = 3, and the
+    a_i = 2(d+2) nu sum_j (m_j/rho_j) (v_ij . x_ij)/(r^2 + 0.01 h^2) dW_ij, d = 3
+    (dW_ij = g_ij x_ij, the module docstring), and the
     same term against the resting wall (v_b = 0, volume psi_b/rho0) with nu_wall, scaled by
     each wall particle's friction factor (1 = no-slip, 0 = free slip) and the liquid
     particle's wall_factor (n,) (contact-line friction, contact_line_blake2006). nu (n,) may
@@ -335,10 +363,10 @@ def viscosity_morris(
             vz = v[i, 2] - v[j, 2]
             r2 = dx * dx + dy * dy + dz * dz
             c = 10.0 * (0.5 * (nu[i] + nu[j]))
-            f = c * (m[j] / rho[j]) * (vx * dx + vy * dy + vz * dz) / (r2 + eps)
-            ax += f * ff_grad[k, 0]
-            ay += f * ff_grad[k, 1]
-            az += f * ff_grad[k, 2]
+            f = c * (m[j] / rho[j]) * (vx * dx + vy * dy + vz * dz) / (r2 + eps) * ff_g[k]
+            ax += f * dx
+            ay += f * dy
+            az += f * dz
         for kk in range(fb_off[i], fb_off[i + 1]):
             k = _u(kk)
             b = _u(fb_idx[k])
@@ -349,11 +377,11 @@ def viscosity_morris(
                 f = (
                     cw * friction[b] * wall_factor[i] * (psi[b] / rho0)
                     * (v[i, 0] * dx + v[i, 1] * dy + v[i, 2] * dz)
-                    / (dx * dx + dy * dy + dz * dz + eps)
+                    / (dx * dx + dy * dy + dz * dz + eps) * fb_g[k]
                 )  # fmt: skip
-                ax += f * fb_grad[k, 0]
-                ay += f * fb_grad[k, 1]
-                az += f * fb_grad[k, 2]
+                ax += f * dx
+                ay += f * dy
+                az += f * dz
         acc[i, 0] += ax
         acc[i, 1] += ay
         acc[i, 2] += az
@@ -627,24 +655,28 @@ def akinci_adhesion_w(r, h):
 
 
 @njit(cache=True, parallel=True)
-def akinci_normals(m, rho, ff_off, ff_idx, ff_grad, h, out):
+def akinci_normals(x, m, rho, ff_off, ff_idx, ff_g, h, out):
     """Akinci's surface normals n_i = h sum_j (m_j/rho_j) dW_ij [-], into out (n, 3).
 
-    dW_ij is the gradient with respect to x_i, so n points into the liquid; its length is
-    about 0 in the bulk and of order 1 at the surface (the factor h makes it dimensionless).
+    dW_ij = g_ij (x_i - x_j) is the gradient with respect to x_i, so n points into the
+    liquid; its length is about 0 in the bulk and of order 1 at the surface (the factor h
+    makes it dimensionless).
     """
     n = m.shape[0]
     for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1]
+        zi = x[i, 2]
         sx = 0.0
         sy = 0.0
         sz = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
             j = _u(ff_idx[k])
-            vol = m[j] / rho[j]
-            sx += vol * ff_grad[k, 0]
-            sy += vol * ff_grad[k, 1]
-            sz += vol * ff_grad[k, 2]
+            c = m[j] / rho[j] * ff_g[k]
+            sx += c * (xi - x[j, 0])
+            sy += c * (yi - x[j, 1])
+            sz += c * (zi - x[j, 2])
         out[i, 0] = h * sx
         out[i, 1] = h * sy
         out[i, 2] = h * sz
@@ -725,13 +757,14 @@ def akinci_surface_tension(
 
 
 @njit(cache=True, parallel=True)
-def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_grad, h, u, rate, diagonal):
+def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_g, h, u, rate, diagonal):
     """rate_i = sum_j w_ij (u_j - u_i) for every column of u (n, L), into rate (n, L).
 
     w_ij = -4 (m_i/rho_i)(m_j/rho_j) cond_i cond_j/(cond_i + cond_j) x_ij.dW_ij/(r^2 + 0.01h^2)
     >= 0 is Cleary & Monaghan's (1999) pair conductance (harmonic mean of cond, which
-    keeps the flux continuous across a jump of conductivity). w_ij and w_ji are equal bit
-    for bit (x_ji = -x_ij and dW_ji = -dW_ij exactly; the products commute), so
+    keeps the flux continuous across a jump of conductivity); x_ij.dW_ij = g_ij r^2 (the
+    module docstring). w_ij and w_ji are equal bit for bit (x_ji = -x_ij exactly, so r and
+    g_ij = g_ji are too; the products commute), so
     sum_i rate_i = 0 up to the rounding of the sum: the extensive quantity is conserved.
     The caller divides by the capacity m_i C_i. diagonal_i = sum_j w_ij, for the stability
     limit dt * diagonal_i / (m_i C_i) <= 1 of explicit Euler.
@@ -754,9 +787,8 @@ def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_grad, h, u, rate, dia
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
-            f = (dx * ff_grad[k, 0] + dy * ff_grad[k, 1] + dz * ff_grad[k, 2]) / (
-                dx * dx + dy * dy + dz * dz + eps
-            )
+            r2 = dx * dx + dy * dy + dz * dz
+            f = ff_g[k] * r2 / (r2 + eps)
             w = -4.0 * (vi * (m[j] / rho[j])) * (cond[i] * cond[j] / s) * f
             d += w
             for c in range(cols):
@@ -766,8 +798,8 @@ def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_grad, h, u, rate, dia
 
 @njit(cache=True, parallel=True)
 def wall_air_contact(
-    x, m, rho, ff_off, ff_idx, ff_grad, xb, vb, tb, fb_off, fb_idx, fb_grad, h, spacing,
-    wall_rest, area_wall, t_wall, area_air
+    x, m, rho, ff_off, ff_idx, ff_g, xb, vb, tb, fb_off, fb_idx, fb_g, h, spacing, wall_rest,
+    area_wall, t_wall, area_air
 ):  # fmt: skip
     """Contact areas [m^2] of each liquid particle with the walls and with the air, and the
     mean over the walls around it of a value per wall particle tb (the heat model passes 1 on
@@ -776,7 +808,8 @@ def wall_air_contact(
     Walls: area_wall_i = s^2 (sum_b V_b W_ib) / wall_rest, with wall_rest the value of that
     sum for liquid resting on a flat wall: one face of the particle's cube at a flat wall,
     about two in an edge. t_wall_i is the V_b W_ib-weighted mean of tb.
-    Air: area_air_i = V_i |sum_j V_j dW_ij + sum_b V_b dW_ib|, the particle's share of the
+    Air: area_air_i = V_i |sum_j V_j dW_ij + sum_b V_b dW_ib| (dW_ij = g_ij x_ij, the module
+    docstring), the particle's share of the
     colour-field gradient, whose volume integral over a free surface is its area (up to a
     factor the caller calibrates on a flat surface: the particles sample only the liquid side);
     walls fill the colour field in, so a wetted wall is not counted as air.
@@ -788,10 +821,10 @@ def wall_air_contact(
         gz = 0.0
         for k in range(ff_off[i], ff_off[i + 1]):
             j = ff_idx[k]
-            vj = m[j] / rho[j]
-            gx += vj * ff_grad[k, 0]
-            gy += vj * ff_grad[k, 1]
-            gz += vj * ff_grad[k, 2]
+            c = m[j] / rho[j] * ff_g[k]
+            gx += c * (x[i, 0] - x[j, 0])
+            gy += c * (x[i, 1] - x[j, 1])
+            gz += c * (x[i, 2] - x[j, 2])
         ws = 0.0
         wt = 0.0
         for k in range(fb_off[i], fb_off[i + 1]):
@@ -802,9 +835,10 @@ def wall_air_contact(
             w = vb[b] * cubic_w(math.sqrt(dx * dx + dy * dy + dz * dz), h)
             ws += w
             wt += w * tb[b]
-            gx += vb[b] * fb_grad[k, 0]
-            gy += vb[b] * fb_grad[k, 1]
-            gz += vb[b] * fb_grad[k, 2]
+            c = vb[b] * fb_g[k]
+            gx += c * dx
+            gy += c * dy
+            gz += c * dz
         area_wall[i] = spacing * spacing * ws / wall_rest
         t_wall[i] = wt / ws if ws > 0.0 else 0.0
         area_air[i] = m[i] / rho[i] * math.sqrt(gx * gx + gy * gy + gz * gz)

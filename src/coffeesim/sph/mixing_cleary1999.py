@@ -47,7 +47,7 @@ import numpy as np
 
 from ..colors import km_mix
 from . import kernels
-from .heat_cleary1999 import density_at, explicit_substeps, pair_gradients, viscosity_at
+from .heat_cleary1999 import density_at, explicit_substeps, gradient_factors, viscosity_at
 
 if TYPE_CHECKING:
     from ..scene.model import Liquid
@@ -186,13 +186,13 @@ class Mixing:
         if len(state) == 0 or self.diffusivity <= 0.0 or "fractions" not in state:
             return
         nb = solver.neighbours(state)
-        ff_grad, _ = pair_gradients(solver, state["x"])
+        ff_g, _ = gradient_factors(solver, state["x"])
         x, m, rho = state["x"], state["mass"], state["density"]
         c = state["fractions"]
         cond = rho * self.diffusivity  # kg/(m s): the "conductivity" of mass diffusion
         rate = np.empty_like(c)
         diagonal = np.empty(len(state))
-        args = (x, m, rho, cond, nb.ff_off, nb.ff_idx, ff_grad, self.h)
+        args = (x, m, rho, cond, nb.ff_off, nb.ff_idx, ff_g, self.h)
         kernels.diffusion_exchange(*args, c, rate, diagonal)
         steps = explicit_substeps(dt, diagonal, m)
         sub = dt / steps

@@ -115,9 +115,11 @@ class StepInfo:
 
 class Neighbourhood:
     """The fluid-fluid and fluid-wall neighbour lists of the current positions, with the
-    cubic-spline pair gradients (float32 (pairs, 3)) when the solver uses them.
+    cubic spline's gradient factor g = W'(r)/r of each pair (``ff_g``, ``fb_g``, float32
+    (pairs,)) when the solver uses them: the pair gradient is g_ij (x_i - x_j), rebuilt from
+    the positions by the loops that need it (kernels.py).
 
-    With the gradients come, from the same pass over the pairs, the two parts of the cubic
+    With the factors come, from the same pass over the pairs, the two parts of the cubic
     number density: ``fluid_sum`` = sum_j W_ij [1/m^3] and ``wall_sum`` = sum_b psi_b W_ib
     [kg/m^3] (n,)."""
 
@@ -130,7 +132,7 @@ class Neighbourhood:
 
     def update(self, x: np.ndarray) -> None:
         # Let go of the last lists first: building the new ones beside them doubles the peak.
-        self.ff_idx = self.ff_grad = self.fb_idx = self.fb_grad = None
+        self.ff_idx = self.ff_g = self.fb_idx = self.fb_g = None
         self.fluid_sum = self.wall_sum = None
         self.grid.build(x)
         ff = self.grid.query(x)
@@ -138,19 +140,19 @@ class Neighbourhood:
         fb = self.boundary.neighbours(x)
         self.fb_off, self.fb_idx = fb.offsets, fb.indices
         if self.with_gradients:
-            # float32: the largest arrays of a step, and what a pressure iteration reads most
+            # One float32 a pair: with the index, what a pressure iteration streams
             # (kernels.py); every sum over them is accumulated in float64.
-            self.ff_grad = np.empty((len(self.ff_idx), 3), dtype=np.float32)
+            self.ff_g = np.empty(len(self.ff_idx), dtype=np.float32)
             self.fluid_sum = np.empty(len(x))
             kernels.cubic_pairs(
-                x, self.ff_off, self.ff_idx, x, np.ones(len(x)), self.h, self.ff_grad,
+                x, self.ff_off, self.ff_idx, x, np.ones(len(x)), self.h, self.ff_g,
                 self.fluid_sum,
             )  # fmt: skip
-            self.fb_grad = np.empty((len(self.fb_idx), 3), dtype=np.float32)
+            self.fb_g = np.empty(len(self.fb_idx), dtype=np.float32)
             self.wall_sum = np.empty(len(x))
             kernels.cubic_pairs(
                 x, self.fb_off, self.fb_idx, self.boundary.positions, self.boundary.psi, self.h,
-                self.fb_grad, self.wall_sum,
+                self.fb_g, self.wall_sum,
             )  # fmt: skip
         self.valid = True
 
@@ -256,6 +258,17 @@ class Solver:
             return state["rest_density"] / (self.params.rest_density * state["mass"])
         return 1.0 / state["mass"]
 
+    def pair_arguments(self, state: ParticleState, wall: np.ndarray) -> tuple:
+        """(x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g): the pairs of the
+        current neighbourhood as the pressure kernels take them (kernels.py), with wall the
+        weights of ``wall_weights``."""
+        nb = self.neighbours(state)
+        bnd = self.boundary
+        return (
+            state["x"], state["mass"], nb.ff_off, nb.ff_idx, nb.ff_g, bnd.positions, bnd.psi,
+            wall, nb.fb_off, nb.fb_idx, nb.fb_g,
+        )  # fmt: skip
+
     def compute_density(self, state: ParticleState) -> np.ndarray:
         """rho_i = m_i (sum_j W_ij + w_i sum_b psi_b W_ib) at the current positions [kg/m^3].
 
@@ -298,8 +311,8 @@ class Solver:
             nu = np.full(len(state), p.effective_kinematic_viscosity)
         if nu.max(initial=0.0) > 0.0:
             kernels.viscosity_morris(
-                x, v, m, rho, nb.ff_off, nb.ff_idx, nb.ff_grad, self.boundary.positions,
-                self.boundary.psi, self.boundary.friction, nb.fb_off, nb.fb_idx, nb.fb_grad,
+                x, v, m, rho, nb.ff_off, nb.ff_idx, nb.ff_g, self.boundary.positions,
+                self.boundary.psi, self.boundary.friction, nb.fb_off, nb.fb_idx, nb.fb_g,
                 nu, nu_wall, self.wall_friction_factors(), p.h, p.rest_density, acc,
             )  # fmt: skip
         self.add_surface_tension(state, acc)

@@ -187,9 +187,9 @@ class AkinciSurfaceTension:
     ) -> None:  # fmt: skip
         """acc += (cohesion + curvature + adhesion) / m_i [m/s^2] for positions x [m], masses
         m [kg], densities rho [kg/m^3] and the neighbourhood nb of x (a solver's
-        ``Neighbourhood``, with pair gradients)."""
+        ``Neighbourhood``, with the pairs' gradient factors)."""
         normals = np.empty_like(x)
-        kernels.akinci_normals(m, rho, nb.ff_off, nb.ff_idx, nb.ff_grad, self.h, normals)
+        kernels.akinci_normals(x, m, rho, nb.ff_off, nb.ff_idx, nb.ff_g, self.h, normals)
         kernels.akinci_surface_tension(
             x, m, rho, normals, nb.ff_off, nb.ff_idx, boundary.positions, boundary.psi,
             nb.fb_off, nb.fb_idx, self.h, self.rest_density, self.gamma, self.gamma_n, self.beta,

@@ -25,7 +25,6 @@ class WCSPH(Solver):
 
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
         p = self.params
-        nb = self.neighbours(state)
         rho = self.compute_density(state)
         c = p.sound_speed
         b = p.rest_density * c * c / TAIT_EXPONENT
@@ -39,12 +38,9 @@ class WCSPH(Solver):
         self.advance_transport(state, dt)
         v = state["v"]
         v += dt * acc
-        bnd = self.boundary
         # The shared update subtracts dt * (pressure acceleration), P = p / delta^2.
-        kernels.pressure_velocity_update(
-            v, p_over_rho2 * m * m, m, nb.ff_off, nb.ff_idx, nb.ff_grad, bnd.psi,
-            self.wall_weights(state), nb.fb_off, nb.fb_idx, nb.fb_grad, dt,
-        )  # fmt: skip
+        pairs = self.pair_arguments(state, self.wall_weights(state))
+        kernels.pressure_velocity_update(v, p_over_rho2 * m * m, *pairs, dt)
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
