@@ -18,7 +18,7 @@ already in cache: the particles are Z-ordered. Measured at 54,000 particles (1.5
 fluid pairs, 2-core Xeon, 2026-12-15): the pair arrays 17.8 -> 5.9 MiB; on one core a pass
 costs the same either way (density residual 3.4 ms, velocity update 2.6 ms: there the loops
 are bound by their arithmetic, not by the stream), but the 0.2 s dam break with 2 threads
-ran 18-36 % faster, 5 of 5 alternating runs (benchmarks/README.md). The positions do not
+ran 13-36 % faster, in 7 of 7 alternating pairs (benchmarks/README.md). The positions do not
 change between the lists' build and their last use (``integrate_positions`` invalidates
 the lists), so this is the stored gradient up to the float32 rounding of g; the direction is
 float64, more accurate than the float32 components were. Every sum is accumulated in float64.
