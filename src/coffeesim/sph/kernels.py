@@ -146,7 +146,7 @@ def dfsph_factor(x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g
     (almost) empty neighbourhood get alpha = 0 so they are never pressure-corrected.
     """
     n = m.shape[0]
-    tiny = 1e-6 / h**8  # a full neighbourhood gives about 10 / h^8
+    tiny = 1e-6 / h**8  # a full neighbourhood gives about 100 / h^8
     for i in prange(n):
         xi = x[i, 0]
         yi = x[i, 1]
