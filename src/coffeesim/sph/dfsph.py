@@ -55,6 +55,7 @@ class DFSPH(Solver):
         kv = state.ensure("kappa_v")
         kv *= dt_prev / dt  # kappa_v ~ 1/dt: keep the warm start's velocity change
 
+        # Mixing and heat may have moved the rest densities, and with them the wall weights.
         iters, err = self._solve(state, alpha, self.wall_weights(state), dt, divergence=False)
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
