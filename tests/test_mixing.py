@@ -291,6 +291,16 @@ def test_a_lattice_of_two_liquids_at_rest_has_each_ones_rest_density():
     near_wall = ~interior & (x[:, 1] < 0.16 - 2 * s)  # beside a wall, not at the surface
     assert np.abs(rho[near_wall] / rest[near_wall] - 1.0).max() < 0.01
 
+    # Let go, it starts like a tank of water alone (which falls until its pressure builds up):
+    # with the usual form the misread compression threw it apart at 2.9 m/s within 5 ms.
+    water, _ = contrast_tank(998.21, lambda x: np.zeros(len(x), dtype=bool))
+    for tank in (sim, water):
+        for _ in range(10):
+            tank.step()
+    assert sim.time == pytest.approx(water.time)
+    fastest = [float(np.linalg.norm(t.state["v"], axis=1).max()) for t in (sim, water)]
+    assert fastest[0] < 1.25 * fastest[1], fastest
+
 
 @pytest.mark.parametrize(("density", "direction"), [(900.0, 1), (1100.0, -1)])
 def test_a_lighter_liquid_rises_and_a_heavier_one_sinks_in_water(density, direction):
