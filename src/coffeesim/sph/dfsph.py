@@ -95,8 +95,9 @@ class DFSPH(Solver):
         def residual(kappa_out):
             if divergence:
                 kernels.dfsph_divergence_iteration(
-                    v, rho, alpha, *pairs, dt, MIN_DIVERGENCE_NEIGHBOURS, kappa_out, pn, err
-                )
+                    v, rho, alpha, *pairs, dt, self.nb.fb_off, MIN_DIVERGENCE_NEIGHBOURS,
+                    kappa_out, pn, err,
+                )  # fmt: skip
             else:
                 kernels.dfsph_density_iteration(v, rho, alpha, *pairs, dt, rest, kappa_out, pn, err)
 

@@ -22,6 +22,9 @@ ran 13-36 % faster, in 7 of 7 alternating pairs (benchmarks/README.md). The posi
 change between the lists' build and their last use (``integrate_positions`` invalidates
 the lists), so this is the stored gradient up to the float32 rounding of g; the direction is
 float64, more accurate than the float32 components were. Every sum is accumulated in float64.
+The walls' part of those passes, sum_b psi_b nabla_i W_ib, is the same in every pass of a
+step (the walls do not move): ``wall_gradient_sum`` takes it once per step, and the pressure
+passes read it per particle instead of looping over the wall pairs.
 
 Inner loops index with unsigned integers (``_u(k)``, ``_u(ff_idx[k])``): numba then leaves
 out its negative-index wrap-around, which roughly halves the time of a pass over the pairs
@@ -99,6 +102,33 @@ def cubic_pairs(x, offsets, indices, xs, weights, h, g, sums):
 
 
 @njit(cache=True, parallel=True)
+def wall_gradient_sum(x, xb, psi, fb_off, fb_idx, fb_g, out):
+    """out_i = sum_b psi_b nabla_i W(x_i - xb_b) = sum_b psi_b g_ib (x_i - xb_b) (n, 3).
+
+    The walls do not move, so within a step this sum is the same for every pass that needs
+    it (the DFSPH factor, the density rate, the pressure update): taken once per step, those
+    passes read three numbers per particle instead of looping over its wall pairs."""
+    n = x.shape[0]
+    for i in prange(n):
+        xi = x[i, 0]
+        yi = x[i, 1]
+        zi = x[i, 2]
+        bx = 0.0
+        by = 0.0
+        bz = 0.0
+        for kk in range(fb_off[i], fb_off[i + 1]):
+            k = _u(kk)
+            b = _u(fb_idx[k])
+            c = psi[b] * fb_g[k]
+            bx += c * (xi - xb[b, 0])
+            by += c * (yi - xb[b, 1])
+            bz += c * (zi - xb[b, 2])
+        out[i, 0] = bx
+        out[i, 1] = by
+        out[i, 2] = bz
+
+
+@njit(cache=True, parallel=True)
 def kernel_sum(x, offsets, indices, xs, weights, h, kernel_id, out):
     """out_i = sum_j weights_j W(|x_i - xs_j|) with W cubic (kernel_id 0) or poly6 (1).
 
@@ -137,13 +167,14 @@ def kernel_sum(x, offsets, indices, xs, weights, h, kernel_id, out):
 
 
 @njit(cache=True, parallel=True)
-def dfsph_factor(x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, h, alpha):
+def dfsph_factor(x, m, ff_off, ff_idx, ff_g, wall, wall_grad, h, alpha):
     """alpha_i = 1 / (|sum_j dW_ij + w_i sum_b psi_b dW_ib|^2 + m_i sum_j |dW_ij|^2 / m_j).
 
-    dW_ij = g_ij (x_i - x_j), dW_ib = g_ib (x_i - xb_b) (the module docstring). The pressure
-    increment that removes a density excess e_i is e_i alpha_i / dt^2 (P, see above). The
-    boundary enters the first sum only (its particles do not move). Particles with an
-    (almost) empty neighbourhood get alpha = 0 so they are never pressure-corrected.
+    dW_ij = g_ij (x_i - x_j) (the module docstring); sum_b psi_b dW_ib is wall_grad (n, 3),
+    from ``wall_gradient_sum``. The pressure increment that removes a density excess e_i is
+    e_i alpha_i / dt^2 (P, see above). The boundary enters the first sum only (its particles
+    do not move). Particles with an (almost) empty neighbourhood get alpha = 0 so they are
+    never pressure-corrected.
     """
     n = m.shape[0]
     tiny = 1e-6 / h**8  # a full neighbourhood gives about 100 / h^8
@@ -166,27 +197,17 @@ def dfsph_factor(x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g
             gy += ay
             gz += az
             sq += (ax * ax + ay * ay + az * az) / m[j]
-        bx = 0.0
-        by = 0.0
-        bz = 0.0
-        for kk in range(fb_off[i], fb_off[i + 1]):
-            k = _u(kk)
-            b = _u(fb_idx[k])
-            c = psi[b] * fb_g[k]
-            bx += c * (xi - xb[b, 0])
-            by += c * (yi - xb[b, 1])
-            bz += c * (zi - xb[b, 2])
-        gx += wall[i] * bx
-        gy += wall[i] * by
-        gz += wall[i] * bz
+        gx += wall[i] * wall_grad[i, 0]
+        gy += wall[i] * wall_grad[i, 1]
+        gz += wall[i] * wall_grad[i, 2]
         d = gx * gx + gy * gy + gz * gz + m[i] * sq
         alpha[i] = 1.0 / d if d > tiny else 0.0
 
 
 @njit(cache=True, inline="always")
-def _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g):
-    """D rho_i / Dt = m_i (sum_j (v_i - v_j) . dW_ij + w_i sum_b psi_b v_i . dW_ib), walls at
-    rest; dW_ij = g_ij (x_i - x_j), dW_ib = g_ib (x_i - xb_b)."""
+def _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, wall, wall_grad):
+    """D rho_i / Dt = m_i (sum_j (v_i - v_j) . dW_ij + w_i v_i . sum_b psi_b dW_ib), walls at
+    rest; dW_ij = g_ij (x_i - x_j), sum_b psi_b dW_ib = wall_grad_i."""
     xi = x[i, 0]
     yi = x[i, 1]
     zi = x[i, 2]
@@ -202,25 +223,17 @@ def _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_
             + (vy - v[j, 1]) * (yi - x[j, 1])
             + (vz - v[j, 2]) * (zi - x[j, 2])
         )
-    sb = 0.0
-    for kk in range(fb_off[i], fb_off[i + 1]):
-        k = _u(kk)
-        b = _u(fb_idx[k])
-        sb += (psi[b] * fb_g[k]) * (
-            vx * (xi - xb[b, 0]) + vy * (yi - xb[b, 1]) + vz * (zi - xb[b, 2])
-        )
+    sb = vx * wall_grad[i, 0] + vy * wall_grad[i, 1] + vz * wall_grad[i, 2]
     return m[i] * (s + wall[i] * sb)
 
 
 @njit(cache=True, parallel=True)
-def pressure_velocity_update(
-    v, pn, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, dt
-):  # fmt: skip
+def pressure_velocity_update(v, pn, x, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt):
     """v_i -= dt / m_i (sum_j (P_i + P_j) dW_ij + w_i P_i sum_b psi_b dW_ib), P = pn (n,).
 
     P = p / delta^2 [Pa m^6], the pressure over the squared number density (see above): the
-    same loop serves DFSPH (both solves) and WCSPH. dW_ij = g_ij (x_i - x_j), dW_ib = g_ib
-    (x_i - xb_b). Only P is read, so v is updated in place.
+    same loop serves DFSPH (both solves) and WCSPH. dW_ij = g_ij (x_i - x_j), sum_b psi_b
+    dW_ib = wall_grad_i. Only P is read, so v is updated in place.
     """
     n = v.shape[0]
     for i in prange(n):
@@ -238,27 +251,16 @@ def pressure_velocity_update(
             ax += c * (xi - x[j, 0])
             ay += c * (yi - x[j, 1])
             az += c * (zi - x[j, 2])
-        bx = 0.0
-        by = 0.0
-        bz = 0.0
-        for kk in range(fb_off[i], fb_off[i + 1]):
-            k = _u(kk)
-            b = _u(fb_idx[k])
-            c = psi[b] * fb_g[k]
-            bx += c * (xi - xb[b, 0])
-            by += c * (yi - xb[b, 1])
-            bz += c * (zi - xb[b, 2])
         cb = wall[i] * pi
         s = dt / m[i]
-        v[i, 0] -= s * (ax + cb * bx)
-        v[i, 1] -= s * (ay + cb * by)
-        v[i, 2] -= s * (az + cb * bz)
+        v[i, 0] -= s * (ax + cb * wall_grad[i, 0])
+        v[i, 1] -= s * (ay + cb * wall_grad[i, 1])
+        v[i, 2] -= s * (az + cb * wall_grad[i, 2])
 
 
 @njit(cache=True, parallel=True)
 def dfsph_density_iteration(
-    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, dt, rho0,
-    kappa, pn, err
+    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt, rho0, kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the constant-density solve.
 
@@ -272,7 +274,7 @@ def dfsph_density_iteration(
     n = v.shape[0]
     inv_dt2 = 1.0 / (dt * dt)
     for i in prange(n):
-        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g)
+        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, wall, wall_grad)
         compression = max(rho[i] + dt * s - rho0[i], 0.0)
         dp = compression * inv_dt2 * alpha[i]
         kappa[i] += dp * rho[i] / (m[i] * m[i])
@@ -282,21 +284,22 @@ def dfsph_density_iteration(
 
 @njit(cache=True, parallel=True)
 def dfsph_divergence_iteration(
-    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g, dt,
-    min_neighbours, kappa, pn, err
+    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt, fb_off, min_neighbours,
+    kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the divergence-free solve.
 
     Only compressing flow (D rho/Dt > 0) is corrected, and particles with fewer than
-    min_neighbours fluid neighbours are skipped: near the free surface the deficient
-    neighbourhood would otherwise make particles stick together (as in SPlisHSPlasH).
+    min_neighbours fluid and wall neighbours (fb_off: the wall lists' offsets) are skipped:
+    near the free surface the deficient neighbourhood would otherwise make particles stick
+    together (as in SPlisHSPlasH).
     dP = max(D rho_i/Dt, 0) alpha_i / dt goes to pn and, as kappa, into kappa.
     err_i = max(D rho_i/Dt, 0) * dt / rho_i, the relative density change this step would cause.
     """
     n = v.shape[0]
     inv_dt = 1.0 / dt
     for i in prange(n):
-        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g)
+        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, wall, wall_grad)
         nb = (ff_off[i + 1] - ff_off[i]) + (fb_off[i + 1] - fb_off[i])
         if s < 0.0 or nb < min_neighbours:
             s = 0.0

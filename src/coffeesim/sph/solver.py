@@ -121,7 +121,8 @@ class Neighbourhood:
 
     With the factors come, from the same pass over the pairs, the two parts of the cubic
     number density: ``fluid_sum`` = sum_j W_ij [1/m^3] and ``wall_sum`` = sum_b psi_b W_ib
-    [kg/m^3] (n,)."""
+    [kg/m^3] (n,), and the walls' gradient sum ``wall_grad`` = sum_b psi_b nabla W_ib
+    [kg/m^4] (n, 3), which every pressure pass of the step reuses."""
 
     def __init__(self, h: float, boundary: BoundaryParticles, with_gradients: bool):
         self.h = h
@@ -133,7 +134,7 @@ class Neighbourhood:
     def update(self, x: np.ndarray) -> None:
         # Let go of the last lists first: building the new ones beside them doubles the peak.
         self.ff_idx = self.ff_g = self.fb_idx = self.fb_g = None
-        self.fluid_sum = self.wall_sum = None
+        self.fluid_sum = self.wall_sum = self.wall_grad = None
         self.grid.build(x)
         ff = self.grid.query(x)
         self.ff_off, self.ff_idx = ff.offsets, ff.indices
@@ -153,6 +154,11 @@ class Neighbourhood:
             kernels.cubic_pairs(
                 x, self.fb_off, self.fb_idx, self.boundary.positions, self.boundary.psi, self.h,
                 self.fb_g, self.wall_sum,
+            )  # fmt: skip
+            self.wall_grad = np.empty((len(x), 3))
+            kernels.wall_gradient_sum(
+                x, self.boundary.positions, self.boundary.psi, self.fb_off, self.fb_idx,
+                self.fb_g, self.wall_grad,
             )  # fmt: skip
         self.valid = True
 
@@ -259,14 +265,11 @@ class Solver:
         return 1.0 / state["mass"]
 
     def pair_arguments(self, state: ParticleState, wall: np.ndarray) -> tuple:
-        """(x, m, ff_off, ff_idx, ff_g, xb, psi, wall, fb_off, fb_idx, fb_g): the pairs of the
-        current neighbourhood as the pressure kernels take them (kernels.py), with wall the
-        weights of ``wall_weights``."""
+        """(x, m, ff_off, ff_idx, ff_g, wall, wall_grad): the current neighbourhood as the
+        pressure kernels take it (kernels.py), with wall the weights of ``wall_weights``."""
         nb = self.neighbours(state)
-        bnd = self.boundary
         return (
-            state["x"], state["mass"], nb.ff_off, nb.ff_idx, nb.ff_g, bnd.positions, bnd.psi,
-            wall, nb.fb_off, nb.fb_idx, nb.fb_g,
+            state["x"], state["mass"], nb.ff_off, nb.ff_idx, nb.ff_g, wall, nb.wall_grad
         )  # fmt: skip
 
     def compute_density(self, state: ParticleState) -> np.ndarray:
