@@ -55,41 +55,47 @@ class Viewport(QWidget):
 
     frame_shown = Signal(int, float)
 
+    @staticmethod
+    def _choice(
+        bar: QHBoxLayout, label: str, names, tip: str, chosen, current: str | None = None
+    ) -> QComboBox:
+        """A labelled drop-down of names on the tool bar showing current (else the first),
+        calling chosen when the person changes it."""
+        bar.addWidget(QLabel(label))
+        box = QComboBox()
+        for name in names:
+            box.addItem(name, name)
+        if current is not None:
+            box.setCurrentIndex(box.findData(current))
+        box.setToolTip(tip)
+        bar.addWidget(box)
+        box.currentIndexChanged.connect(chosen)
+        return box
+
     def __init__(self, parent: QWidget | None = None):
         super().__init__(parent)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
 
         bar = QHBoxLayout()
-        bar.addWidget(QLabel("Camera"))
-        self.camera = QComboBox()
-        for name in CAMERAS:
-            self.camera.addItem(name, name)
-        self.camera.setCurrentIndex(self.camera.findData("three-quarter"))
-        self.camera.setToolTip("Look at the scene from a preset direction (drag to orbit)")
-        self.camera.currentIndexChanged.connect(self._camera_chosen)
-        bar.addWidget(self.camera)
-        bar.addWidget(QLabel("Liquid"))
-        self.liquid_view = QComboBox()
-        for name in VIEWS:
-            self.liquid_view.addItem(name, name)
-        self.liquid_view.setToolTip(
+        self.camera = self._choice(
+            bar, "Camera", CAMERAS,
+            "Look at the scene from a preset direction (drag to orbit)", self._camera_chosen,
+            current="three-quarter",
+        )  # fmt: skip
+        self.liquid_view = self._choice(
+            bar, "Liquid", VIEWS,
             "particles: each particle as a shaded sphere; surface: the liquid's surface, "
             "reconstructed for the frame shown (in the background; the particles show until "
-            "it is ready)"
-        )
-        self.liquid_view.currentIndexChanged.connect(self._liquid_view_chosen)
-        bar.addWidget(self.liquid_view)
-        bar.addWidget(QLabel("Colour"))
-        self.colour_by = QComboBox()
-        for name in COLOR_BY:
-            self.colour_by.addItem(name, name)
-        self.colour_by.setToolTip(
+            "it is ready)",
+            self._liquid_view_chosen,
+        )  # fmt: skip
+        self.colour_by = self._choice(
+            bar, "Colour", COLOR_BY,
             "liquid: each liquid's colour and their mixes; temperature: blue to red with a "
-            "colour bar over the scene's temperatures (runs with heat)"
-        )
-        self.colour_by.currentIndexChanged.connect(self._liquid_view_chosen)
-        bar.addWidget(self.colour_by)
+            "colour bar over the scene's temperatures (runs with heat)",
+            self._liquid_view_chosen,
+        )  # fmt: skip
         self._limits: tuple[str, tuple[float, float]] = ("", (0.0, 1.0))
         bar.addStretch(1)
         self.caption = QLabel("")
