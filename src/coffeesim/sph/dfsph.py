@@ -17,6 +17,13 @@ A step, in the order of SPlisHSPlasH's TimeStepDFSPH:
 Both solves are warm-started with half of the previous step's stiffness kappa = p / rho, where
 the liquid is compressing at the start of the solve; kappa of the divergence solve scales
 with 1/dt and is rescaled when dt changes.
+
+The liquid present at the start starts with the pressure it has at that instant
+(``initial_pressure.py``: hydrostatic where walls hold it, less at open faces, none in the
+air), which the first constant-density solve applies in full before iterating. Started from
+no pressure, a column must build its whole weight in its first steps: a 60-particle column
+hit the iteration cap (100) in three of them, and a block of water 16 cm deep at 8 mm spacing
+sagged into its floor and then bounced 1.25 spacings up within 0.1 s.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import kernels
+from .initial_pressure import initial_pressure
 from .solver import Solver, StepInfo
 from .state import ParticleState
 
@@ -42,6 +50,13 @@ class DFSPH(Solver):
         alpha = np.empty(len(state))
         wall = self.wall_weights(state)
         kernels.dfsph_factor(*self.pair_arguments(state, wall), self.params.h, alpha)
+        fresh = "kappa" not in state
+        if fresh:
+            p0 = initial_pressure(
+                state["x"], self.rest_densities(state), self.boundary.positions,
+                self.params.spacing, np.asarray(self.params.gravity),
+            )  # fmt: skip
+            state.add("kappa", p0 / state["density"])
 
         # Step 2 uses the previous dt: the velocities it corrects came from that step.
         dt_prev = self.last_dt
@@ -56,7 +71,9 @@ class DFSPH(Solver):
         kv *= dt_prev / dt  # kappa_v ~ 1/dt: keep the warm start's velocity change
 
         # Mixing and heat may have moved the rest densities, and with them the wall weights.
-        iters, err = self._solve(state, alpha, self.wall_weights(state), dt, divergence=False)
+        iters, err = self._solve(
+            state, alpha, self.wall_weights(state), dt, divergence=False, initial=fresh
+        )
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
         return StepInfo(
@@ -70,12 +87,13 @@ class DFSPH(Solver):
 
     def _solve(
         self, state: ParticleState, alpha: np.ndarray, wall: np.ndarray, dt: float,
-        divergence: bool,
+        divergence: bool, initial: bool = False,
     ) -> tuple[int, float]:  # fmt: skip
         """Jacobi iterations of one solve, warm-started: (iterations, final mean error).
 
         The unknown is P = p / delta^2 (kernels.py); the warm start keeps the stiffness
-        kappa = p / rho = P rho / m^2, which does not depend on the particle's mass."""
+        kappa = p / rho = P rho / m^2, which does not depend on the particle's mass. With
+        ``initial`` kappa is the initial pressure (initial_pressure.py), applied in full."""
         p = self.params
         v, m, rho = state["v"], state["mass"], state["density"]
         name = "kappa_v" if divergence else "kappa"
@@ -104,9 +122,10 @@ class DFSPH(Solver):
         # Warm start: apply part of the last step's pressure, then iterate on the remainder;
         # only where the liquid is compressing now (as SPlisHSPlasH does). A drop that hit
         # the cup was stopped by last step's pressure; applying it again throws it back out.
-        kappa *= WARM_START
-        residual(np.zeros_like(kappa))
-        kappa[err <= 0.0] = 0.0
+        if not initial:
+            kappa *= WARM_START
+            residual(np.zeros_like(kappa))
+            kappa[err <= 0.0] = 0.0
         p_per_kappa = m * m / rho
         np.multiply(kappa, p_per_kappa, out=pn)
         kernels.pressure_velocity_update(v, pn, *pairs, dt)
