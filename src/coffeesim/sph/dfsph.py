@@ -95,7 +95,8 @@ class DFSPH(Solver):
         kappa = p / rho = P rho / m^2, which does not depend on the particle's mass. With
         ``initial`` kappa is the initial pressure (initial_pressure.py), applied in full."""
         p = self.params
-        v, m, rho = state["v"], state["mass"], state["density"]
+        m, rho = state["mass"], state["density"]
+        vt = np.ascontiguousarray(state["v"].T)  # by component, as the kernels take it
         name = "kappa_v" if divergence else "kappa"
         kappa = state.ensure(name)
         rest = self.rest_densities(state)
@@ -113,11 +114,13 @@ class DFSPH(Solver):
         def residual(kappa_out):
             if divergence:
                 kernels.dfsph_divergence_iteration(
-                    v, rho, alpha, *pairs, dt, self.nb.fb_off, MIN_DIVERGENCE_NEIGHBOURS,
+                    vt, rho, alpha, *pairs, dt, self.nb.fb_off, MIN_DIVERGENCE_NEIGHBOURS,
                     kappa_out, pn, err,
                 )  # fmt: skip
             else:
-                kernels.dfsph_density_iteration(v, rho, alpha, *pairs, dt, rest, kappa_out, pn, err)
+                kernels.dfsph_density_iteration(
+                    vt, rho, alpha, *pairs, dt, rest, kappa_out, pn, err
+                )
 
         # Warm start: apply part of the last step's pressure, then iterate on the remainder;
         # only where the liquid is compressing now (as SPlisHSPlasH does). A drop that hit
@@ -128,15 +131,16 @@ class DFSPH(Solver):
             kappa[err <= 0.0] = 0.0
         p_per_kappa = m * m / rho
         np.multiply(kappa, p_per_kappa, out=pn)
-        kernels.pressure_velocity_update(v, pn, *pairs, dt)
+        kernels.pressure_velocity_update(vt, pn, *pairs, dt)
         iterations = 0
         while True:
             residual(kappa)
             error = float(err.sum()) / max(len(err), 1)
             if (iterations >= min_iter and error <= tol) or iterations >= p.max_iterations:
                 break
-            kernels.pressure_velocity_update(v, pn, *pairs, dt)
+            kernels.pressure_velocity_update(vt, pn, *pairs, dt)
             iterations += 1
         # The last residual evaluation added an increment that was not applied.
         kappa -= pn / p_per_kappa
+        state["v"][:] = vt.T
         return iterations, error

@@ -26,6 +26,12 @@ The walls' part of those passes, sum_b psi_b nabla_i W_ib, is the same in every 
 step (the walls do not move): ``wall_gradient_sum`` takes it once per step, and the pressure
 passes read it per particle instead of looping over the wall pairs.
 
+Layout. The pressure passes (``dfsph_*``, ``pressure_velocity_update``) take positions,
+velocities and the walls' gradient sum by component, as (3, n) arrays (``xt``, ``vt``,
+``wall_grad``), not as (n, 3) rows: a neighbour's x, y, z then come from three streams that
+the Z-order keeps in cache. Measured at 54,000 particles (2 threads, 2026-12-15): a density
+pass 1.58 -> 1.43 ms, a velocity pass 1.33 -> 1.20 ms, the results bit for bit the same.
+
 Inner loops index with unsigned integers (``_u(k)``, ``_u(ff_idx[k])``): numba then leaves
 out its negative-index wrap-around, which roughly halves the time of a pass over the pairs
 (measured here: 4.7 -> 2.7 ms for a density-rate pass over 1.5 M pairs on one core). Under
@@ -103,7 +109,8 @@ def cubic_pairs(x, offsets, indices, xs, weights, h, g, sums):
 
 @njit(cache=True, parallel=True)
 def wall_gradient_sum(x, xb, psi, fb_off, fb_idx, fb_g, out):
-    """out_i = sum_b psi_b nabla_i W(x_i - xb_b) = sum_b psi_b g_ib (x_i - xb_b) (n, 3).
+    """out[:, i] = sum_b psi_b nabla_i W(x_i - xb_b) = sum_b psi_b g_ib (x_i - xb_b), out (3, n)
+    (by component, as the pressure passes read it: see "Layout" above).
 
     The walls do not move, so within a step this sum is the same for every pass that needs
     it (the DFSPH factor, the density rate, the pressure update): taken once per step, those
@@ -123,9 +130,9 @@ def wall_gradient_sum(x, xb, psi, fb_off, fb_idx, fb_g, out):
             bx += c * (xi - xb[b, 0])
             by += c * (yi - xb[b, 1])
             bz += c * (zi - xb[b, 2])
-        out[i, 0] = bx
-        out[i, 1] = by
-        out[i, 2] = bz
+        out[0, i] = bx
+        out[1, i] = by
+        out[2, i] = bz
 
 
 @njit(cache=True, parallel=True)
@@ -167,21 +174,21 @@ def kernel_sum(x, offsets, indices, xs, weights, h, kernel_id, out):
 
 
 @njit(cache=True, parallel=True)
-def dfsph_factor(x, m, ff_off, ff_idx, ff_g, wall, wall_grad, h, alpha):
+def dfsph_factor(xt, m, ff_off, ff_idx, ff_g, wall, wall_grad, h, alpha):
     """alpha_i = 1 / (|sum_j dW_ij + w_i sum_b psi_b dW_ib|^2 + m_i sum_j |dW_ij|^2 / m_j).
 
-    dW_ij = g_ij (x_i - x_j) (the module docstring); sum_b psi_b dW_ib is wall_grad (n, 3),
-    from ``wall_gradient_sum``. The pressure increment that removes a density excess e_i is
-    e_i alpha_i / dt^2 (P, see above). The boundary enters the first sum only (its particles
-    do not move). Particles with an (almost) empty neighbourhood get alpha = 0 so they are
-    never pressure-corrected.
+    dW_ij = g_ij (x_i - x_j) (the module docstring), xt the positions (3, n); sum_b psi_b
+    dW_ib is wall_grad (3, n), from ``wall_gradient_sum``. The pressure increment that
+    removes a density excess e_i is e_i alpha_i / dt^2 (P, see above). The boundary enters
+    the first sum only (its particles do not move). Particles with an (almost) empty
+    neighbourhood get alpha = 0 so they are never pressure-corrected.
     """
     n = m.shape[0]
     tiny = 1e-6 / h**8  # a full neighbourhood gives about 100 / h^8
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
+        xi = xt[0, i]
+        yi = xt[1, i]
+        zi = xt[2, i]
         gx = 0.0
         gy = 0.0
         gz = 0.0
@@ -190,56 +197,58 @@ def dfsph_factor(x, m, ff_off, ff_idx, ff_g, wall, wall_grad, h, alpha):
             k = _u(kk)
             j = _u(ff_idx[k])
             g = ff_g[k]
-            ax = g * (xi - x[j, 0])
-            ay = g * (yi - x[j, 1])
-            az = g * (zi - x[j, 2])
+            ax = g * (xi - xt[0, j])
+            ay = g * (yi - xt[1, j])
+            az = g * (zi - xt[2, j])
             gx += ax
             gy += ay
             gz += az
             sq += (ax * ax + ay * ay + az * az) / m[j]
-        gx += wall[i] * wall_grad[i, 0]
-        gy += wall[i] * wall_grad[i, 1]
-        gz += wall[i] * wall_grad[i, 2]
+        gx += wall[i] * wall_grad[0, i]
+        gy += wall[i] * wall_grad[1, i]
+        gz += wall[i] * wall_grad[2, i]
         d = gx * gx + gy * gy + gz * gz + m[i] * sq
         alpha[i] = 1.0 / d if d > tiny else 0.0
 
 
 @njit(cache=True, inline="always")
-def _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, wall, wall_grad):
+def _density_rate_i(i, vt, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad):
     """D rho_i / Dt = m_i (sum_j (v_i - v_j) . dW_ij + w_i v_i . sum_b psi_b dW_ib), walls at
-    rest; dW_ij = g_ij (x_i - x_j), sum_b psi_b dW_ib = wall_grad_i."""
-    xi = x[i, 0]
-    yi = x[i, 1]
-    zi = x[i, 2]
-    vx = v[i, 0]
-    vy = v[i, 1]
-    vz = v[i, 2]
+    rest; dW_ij = g_ij (x_i - x_j), sum_b psi_b dW_ib = wall_grad[:, i]; vt, xt, wall_grad
+    (3, n)."""
+    xi = xt[0, i]
+    yi = xt[1, i]
+    zi = xt[2, i]
+    vx = vt[0, i]
+    vy = vt[1, i]
+    vz = vt[2, i]
     s = 0.0
     for kk in range(ff_off[i], ff_off[i + 1]):
         k = _u(kk)
         j = _u(ff_idx[k])
         s += ff_g[k] * (
-            (vx - v[j, 0]) * (xi - x[j, 0])
-            + (vy - v[j, 1]) * (yi - x[j, 1])
-            + (vz - v[j, 2]) * (zi - x[j, 2])
+            (vx - vt[0, j]) * (xi - xt[0, j])
+            + (vy - vt[1, j]) * (yi - xt[1, j])
+            + (vz - vt[2, j]) * (zi - xt[2, j])
         )
-    sb = vx * wall_grad[i, 0] + vy * wall_grad[i, 1] + vz * wall_grad[i, 2]
+    sb = vx * wall_grad[0, i] + vy * wall_grad[1, i] + vz * wall_grad[2, i]
     return m[i] * (s + wall[i] * sb)
 
 
 @njit(cache=True, parallel=True)
-def pressure_velocity_update(v, pn, x, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt):
+def pressure_velocity_update(vt, pn, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt):
     """v_i -= dt / m_i (sum_j (P_i + P_j) dW_ij + w_i P_i sum_b psi_b dW_ib), P = pn (n,).
 
     P = p / delta^2 [Pa m^6], the pressure over the squared number density (see above): the
     same loop serves DFSPH (both solves) and WCSPH. dW_ij = g_ij (x_i - x_j), sum_b psi_b
-    dW_ib = wall_grad_i. Only P is read, so v is updated in place.
+    dW_ib = wall_grad[:, i]; vt, xt, wall_grad (3, n). Only P is read, so vt is updated in
+    place.
     """
-    n = v.shape[0]
+    n = vt.shape[1]
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
+        xi = xt[0, i]
+        yi = xt[1, i]
+        zi = xt[2, i]
         pi = pn[i]
         ax = 0.0
         ay = 0.0
@@ -248,33 +257,33 @@ def pressure_velocity_update(v, pn, x, m, ff_off, ff_idx, ff_g, wall, wall_grad,
             k = _u(kk)
             j = _u(ff_idx[k])
             c = (pi + pn[j]) * ff_g[k]
-            ax += c * (xi - x[j, 0])
-            ay += c * (yi - x[j, 1])
-            az += c * (zi - x[j, 2])
+            ax += c * (xi - xt[0, j])
+            ay += c * (yi - xt[1, j])
+            az += c * (zi - xt[2, j])
         cb = wall[i] * pi
         s = dt / m[i]
-        v[i, 0] -= s * (ax + cb * wall_grad[i, 0])
-        v[i, 1] -= s * (ay + cb * wall_grad[i, 1])
-        v[i, 2] -= s * (az + cb * wall_grad[i, 2])
+        vt[0, i] -= s * (ax + cb * wall_grad[0, i])
+        vt[1, i] -= s * (ay + cb * wall_grad[1, i])
+        vt[2, i] -= s * (az + cb * wall_grad[2, i])
 
 
 @njit(cache=True, parallel=True)
 def dfsph_density_iteration(
-    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt, rho0, kappa, pn, err
+    vt, rho, alpha, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt, rho0, kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the constant-density solve.
 
-    Predicted density rho*_i = rho_i + dt D rho_i/Dt from the current v; the pressure
-    increment dP = max(rho* - rho0_i, 0) alpha_i / dt^2 goes to pn (used by the velocity
-    update) and, as the stiffness kappa = p / rho = P rho / m^2, accumulates into kappa (the
-    warm start of the next step). err_i = max(rho* - rho0_i, 0) / rho0_i, the relative
+    Predicted density rho*_i = rho_i + dt D rho_i/Dt from the current velocities vt (3, n);
+    the pressure increment dP = max(rho* - rho0_i, 0) alpha_i / dt^2 goes to pn (used by the
+    velocity update) and, as the stiffness kappa = p / rho = P rho / m^2, accumulates into
+    kappa (the warm start of the next step). err_i = max(rho* - rho0_i, 0) / rho0_i, the relative
     compression. rho0 (n,) is each particle's rest density (a mix of liquids, a
     temperature, or one value for all).
     """
-    n = v.shape[0]
+    n = vt.shape[1]
     inv_dt2 = 1.0 / (dt * dt)
     for i in prange(n):
-        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, wall, wall_grad)
+        s = _density_rate_i(i, vt, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad)
         compression = max(rho[i] + dt * s - rho0[i], 0.0)
         dp = compression * inv_dt2 * alpha[i]
         kappa[i] += dp * rho[i] / (m[i] * m[i])
@@ -284,7 +293,7 @@ def dfsph_density_iteration(
 
 @njit(cache=True, parallel=True)
 def dfsph_divergence_iteration(
-    v, rho, alpha, x, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt, fb_off, min_neighbours,
+    vt, rho, alpha, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad, dt, fb_off, min_neighbours,
     kappa, pn, err
 ):  # fmt: skip
     """One residual evaluation of the divergence-free solve.
@@ -296,10 +305,10 @@ def dfsph_divergence_iteration(
     dP = max(D rho_i/Dt, 0) alpha_i / dt goes to pn and, as kappa, into kappa.
     err_i = max(D rho_i/Dt, 0) * dt / rho_i, the relative density change this step would cause.
     """
-    n = v.shape[0]
+    n = vt.shape[1]
     inv_dt = 1.0 / dt
     for i in prange(n):
-        s = _density_rate_i(i, v, x, m, ff_off, ff_idx, ff_g, wall, wall_grad)
+        s = _density_rate_i(i, vt, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad)
         nb = (ff_off[i + 1] - ff_off[i]) + (fb_off[i + 1] - fb_off[i])
         if s < 0.0 or nb < min_neighbours:
             s = 0.0

@@ -122,7 +122,8 @@ class Neighbourhood:
     With the factors come, from the same pass over the pairs, the two parts of the cubic
     number density: ``fluid_sum`` = sum_j W_ij [1/m^3] and ``wall_sum`` = sum_b psi_b W_ib
     [kg/m^3] (n,), and the walls' gradient sum ``wall_grad`` = sum_b psi_b nabla W_ib
-    [kg/m^4] (n, 3), which every pressure pass of the step reuses."""
+    [kg/m^4] (3, n), which every pressure pass of the step reuses; ``xt`` the positions the
+    lists were built for, by component (3, n), as the pressure passes read them."""
 
     def __init__(self, h: float, boundary: BoundaryParticles, with_gradients: bool):
         self.h = h
@@ -134,7 +135,7 @@ class Neighbourhood:
     def update(self, x: np.ndarray) -> None:
         # Let go of the last lists first: building the new ones beside them doubles the peak.
         self.ff_idx = self.ff_g = self.fb_idx = self.fb_g = None
-        self.fluid_sum = self.wall_sum = self.wall_grad = None
+        self.fluid_sum = self.wall_sum = self.wall_grad = self.xt = None
         self.grid.build(x)
         ff = self.grid.query(x)
         self.ff_off, self.ff_idx = ff.offsets, ff.indices
@@ -155,7 +156,8 @@ class Neighbourhood:
                 x, self.fb_off, self.fb_idx, self.boundary.positions, self.boundary.psi, self.h,
                 self.fb_g, self.wall_sum,
             )  # fmt: skip
-            self.wall_grad = np.empty((len(x), 3))
+            self.xt = np.ascontiguousarray(x.T)  # by component, for the pressure passes
+            self.wall_grad = np.empty((3, len(x)))
             kernels.wall_gradient_sum(
                 x, self.boundary.positions, self.boundary.psi, self.fb_off, self.fb_idx,
                 self.fb_g, self.wall_grad,
@@ -265,12 +267,11 @@ class Solver:
         return 1.0 / state["mass"]
 
     def pair_arguments(self, state: ParticleState, wall: np.ndarray) -> tuple:
-        """(x, m, ff_off, ff_idx, ff_g, wall, wall_grad): the current neighbourhood as the
-        pressure kernels take it (kernels.py), with wall the weights of ``wall_weights``."""
+        """(xt, m, ff_off, ff_idx, ff_g, wall, wall_grad): the current neighbourhood as the
+        pressure kernels take it (kernels.py: positions and wall gradients by component,
+        (3, n)), with wall the weights of ``wall_weights``."""
         nb = self.neighbours(state)
-        return (
-            state["x"], state["mass"], nb.ff_off, nb.ff_idx, nb.ff_g, wall, nb.wall_grad
-        )  # fmt: skip
+        return (nb.xt, state["mass"], nb.ff_off, nb.ff_idx, nb.ff_g, wall, nb.wall_grad)
 
     def compute_density(self, state: ParticleState) -> np.ndarray:
         """rho_i = m_i (sum_j W_ij + w_i sum_b psi_b W_ib) at the current positions [kg/m^3].

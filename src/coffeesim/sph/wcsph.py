@@ -40,7 +40,9 @@ class WCSPH(Solver):
         v += dt * acc
         # The shared update subtracts dt * (pressure acceleration), P = p / delta^2.
         pairs = self.pair_arguments(state, self.wall_weights(state))
-        kernels.pressure_velocity_update(v, p_over_rho2 * m * m, *pairs, dt)
+        vt = np.ascontiguousarray(v.T)  # by component, as the kernel takes it
+        kernels.pressure_velocity_update(vt, p_over_rho2 * m * m, *pairs, dt)
+        v[:] = vt.T
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
