@@ -9,6 +9,10 @@ OMP_NUM_THREADS), so its peak memory is its own; runs alternate ours, theirs, ou
 
 Run:  python benchmarks/compare_splishsplash.py [--duration 0.5] [--repeats 2]
       [--particles 54000] [--threads 2] [--only ours|theirs] [--quick] [--json FILE]
+      [--max-step S]
+
+``--max-step`` (default 5 ms) sets both codes' largest step; the scaling figures in
+benchmarks/README.md take every size at one step (``--max-step 0.0005 --duration 0.03``).
 
 SPlisHSPlasH comes from PyPI (``pip install pysplishsplash==2.19``; this script installs
 nothing and stops with a message when it is missing). Its module segfaults on import here
@@ -389,6 +393,8 @@ def spawn(
         repr(gamma),
         "--their-boundary",
         boundary,
+        "--max-step",
+        repr(MAX_DT),
     ]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
@@ -497,6 +503,7 @@ def print_table(s: dict[str, dict], duration: float, threads: int) -> None:
 
 
 def main() -> None:
+    global MAX_DT
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=0.5, help="simulated s (0.2-0.5)")
     ap.add_argument("--particles", type=int, default=54000, help="fluid particles (about)")
@@ -512,10 +519,14 @@ def main() -> None:
         help="SPlisHSPlasH's walls: boundary particles (Akinci 2012, like ours; "
         "default) or volume maps (Bender 2019, its fastest)",
     )
+    ap.add_argument(
+        "--max-step", type=float, default=MAX_DT, help="largest time step of both codes [s]"
+    )
     ap.add_argument("--worker", choices=["ours", "theirs"], help=argparse.SUPPRESS)
     ap.add_argument("--spacing", type=float, help=argparse.SUPPRESS)
     ap.add_argument("--gamma", type=float, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    MAX_DT = args.max_step  # read by both scene writers, here and in the workers
     if args.worker:
         worker(args.worker, args.spacing, args.duration, args.gamma, args.their_boundary)
         return

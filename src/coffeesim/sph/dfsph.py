@@ -46,17 +46,20 @@ class DFSPH(Solver):
     name = "dfsph"
 
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
+        fresh = "kappa" not in state
+        if fresh:
+            # Before this step's neighbour lists exist: the grid solve's memory comes and goes
+            # alone. kappa = p / rho, with rho0 for the density the liquid starts at.
+            rest = self.rest_densities(state)
+            p0 = initial_pressure(
+                state["x"], rest, self.boundary.positions, self.params.spacing,
+                np.asarray(self.params.gravity),
+            )  # fmt: skip
+            state.add("kappa", p0 / rest)
         self.compute_density(state)
         alpha = np.empty(len(state))
         wall = self.wall_weights(state)
         kernels.dfsph_factor(*self.pair_arguments(state, wall), self.params.h, alpha)
-        fresh = "kappa" not in state
-        if fresh:
-            p0 = initial_pressure(
-                state["x"], self.rest_densities(state), self.boundary.positions,
-                self.params.spacing, np.asarray(self.params.gravity),
-            )  # fmt: skip
-            state.add("kappa", p0 / state["density"])
 
         # Step 2 uses the previous dt: the velocities it corrects came from that step.
         dt_prev = self.last_dt

@@ -16,15 +16,17 @@ initial-pressure problem (e.g. the "impulsive" dam-break pressure of Stansby, Ch
 Barnes 1998, J. Fluid Mech. 374; Chorin's 1968 projection at t = 0).
 
 Discretised on cells of one particle spacing, aligned with the lattice of the liquid (one
-particle per cell for a spawned block): a liquid cell holds at least one particle (holes
-smaller than a cell in a randomly sampled block are closed), a wall cell holds a wall particle
-and no liquid, every other cell is air. Between two liquid cells the flux is (p_b - p_a) /
-(rho_ab c), 1/rho_ab the mean of the cells' 1/rho; an air neighbour is p = 0 on the shared
-face (a ghost cell at -p); a wall neighbour adds its g . n c to the right-hand side. The
-matrix is symmetric and positive definite as soon as the liquid has a free surface; it is
-solved by conjugate gradients with a diagonal preconditioner (scipy). Each particle gets its
-cell's pressure, moved along the hydrostatic gradient rho g to the particle, and never below
-zero. Liquid with no wall under it (a drop in the air) has p = 0 everywhere, as it should.
+particle per cell for a spawned block): a liquid cell holds at least one particle (an empty
+cell with liquid on four of its six faces, a hole in a randomly sampled block, counts as
+liquid too), a wall cell holds a wall particle and no liquid, every other cell is air. Only
+occupied cells are stored (sorted cell keys), so memory follows the liquid, not its bounding
+box. Between two liquid cells the flux is (p_b - p_a) / (rho_ab c), 1/rho_ab the mean of the
+cells' 1/rho; an air neighbour is p = 0 on the shared face (a ghost cell at -p); a wall
+neighbour adds its g . n c to the right-hand side. The matrix is symmetric and positive
+definite as soon as the liquid has a free surface; it is solved by conjugate gradients with a
+diagonal preconditioner (scipy). Each particle gets its cell's pressure, moved along the
+hydrostatic gradient rho g to the particle, and never below zero. Liquid with no wall under
+it (a drop in the air) has p = 0 everywhere, as it should.
 
 Units: SI (m, kg/m^3, m/s^2, Pa).
 """
@@ -32,7 +34,7 @@ Units: SI (m, kg/m^3, m/s^2, Pa).
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage, sparse
+from scipy import sparse
 from scipy.sparse.linalg import cg
 
 _NEIGHBOURS = np.array(
@@ -55,62 +57,68 @@ def initial_pressure(
     if n == 0 or not np.any(g):
         return p
     c = float(spacing)
-    # Cell centres on the liquid's lattice, with two cells of margin for air and walls.
+    # Cells on the liquid's lattice, numbered by a key over a box two cells wider than the
+    # liquid on every side (int64: no box is too large for it).
     origin = x.min(axis=0) - 2.5 * c
-    shape = tuple(np.floor((x.max(axis=0) - origin) / c).astype(np.int64) + 3)
-    cell = np.floor((x - origin) / c).astype(np.int64)
-    liquid = np.zeros(shape, dtype=bool)
-    liquid[tuple(cell.T)] = True
-    liquid = ndimage.binary_closing(liquid, structure=np.ones((3, 3, 3), dtype=bool))
-    wall = np.zeros(shape, dtype=bool)
-    wb = np.floor((walls - origin) / c).astype(np.int64)
-    inside = np.all((wb >= 0) & (wb < np.array(shape)), axis=1)
-    wall[tuple(wb[inside].T)] = True
-    wall &= ~liquid
-    # 1/rho per liquid cell: the mean over its particles (cells closed over get the liquid's).
-    inv_rho = np.full(shape, 1.0 / float(np.mean(rest_density)))
-    count = np.zeros(shape)
-    np.add.at(count, tuple(cell.T), 1.0)
-    total = np.zeros(shape)
-    np.add.at(total, tuple(cell.T), 1.0 / rest_density)
-    held = count > 0
-    inv_rho[held] = total[held] / count[held]
+    dims = np.floor((x.max(axis=0) - origin) / c).astype(np.int64) + 3
 
-    cells = np.argwhere(liquid)  # the margin keeps every liquid cell's neighbours in range
-    m = len(cells)
-    index = np.full(shape, -1, dtype=np.int64)
-    index[tuple(cells.T)] = np.arange(m)
-    own = inv_rho[tuple(cells.T)]
+    def key(cells):
+        return (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+
+    cell = np.floor((x - origin) / c).astype(np.int64)
+    liquid, owner = np.unique(key(cell), return_inverse=True)
+    owner = owner.ravel()
+    steps = np.array([(dims[1] * dims[2]) * d[0] + dims[2] * d[1] + d[2] for d in _NEIGHBOURS])
+    # Holes: empty cells with liquid on four or more faces.
+    around, count = np.unique((liquid[:, None] + steps[None, :]).ravel(), return_counts=True)
+    holes = around[(count >= 4) & ~np.isin(around, liquid, assume_unique=True)]
+    liquid = np.union1d(liquid, holes)
+    owner = np.searchsorted(liquid, key(cell))
+    m = len(liquid)
+    wb = np.floor((walls - origin) / c).astype(np.int64)
+    wb = wb[np.all((wb >= 0) & (wb < dims), axis=1)]
+    wall = np.setdiff1d(key(wb), liquid)
+
+    # 1/rho per liquid cell: the mean over its particles (holes get the liquid's mean).
+    held = np.bincount(owner, minlength=m)
+    inv_rho = np.full(m, 1.0 / float(np.mean(rest_density)))
+    has = held > 0
+    inv_rho[has] = np.bincount(owner, weights=1.0 / rest_density, minlength=m)[has] / held[has]
+
     diag = np.zeros(m)
     rhs = np.zeros(m)
     rows, cols, vals = [], [], []
     free_faces = 0
-    for d in _NEIGHBOURS:
-        nb = tuple((cells + d).T)
-        nb_index = index[nb]
-        is_liquid = nb_index >= 0
-        is_wall = wall[nb]
+    for d, step in zip(_NEIGHBOURS, steps, strict=True):
+        nb = liquid + step
+        at = np.minimum(np.searchsorted(liquid, nb), m - 1)
+        is_liquid = liquid[at] == nb
+        if len(wall):
+            wat = np.minimum(np.searchsorted(wall, nb), len(wall) - 1)
+            is_wall = (wall[wat] == nb) & ~is_liquid
+        else:
+            is_wall = np.zeros(m, dtype=bool)
         is_air = ~is_liquid & ~is_wall
-        coeff = 0.5 * (own + inv_rho[nb]) / c
-        diag += np.where(is_liquid, coeff, 0.0) + np.where(is_air, 2.0 * own / c, 0.0)
-        rows.append(np.flatnonzero(is_liquid))
-        cols.append(nb_index[is_liquid])
+        coeff = 0.5 * (inv_rho + inv_rho[at]) / c
+        diag += np.where(is_liquid, coeff, 0.0) + np.where(is_air, 2.0 * inv_rho / c, 0.0)
+        rows.append(np.flatnonzero(is_liquid).astype(np.int32))
+        cols.append(at[is_liquid].astype(np.int32))
         vals.append(-coeff[is_liquid])
         # The wall's flux into the cell: (1/rho) dp/dn = g . n with n = d, outward.
         rhs += np.where(is_wall, float(g @ d), 0.0)
         free_faces += int(is_air.sum())
     if free_faces == 0:
         return p  # liquid filling a closed box: the pressure is not fixed; leave it to SPH
-    rows.append(np.arange(m))
-    cols.append(np.arange(m))
+    rows.append(np.arange(m, dtype=np.int32))
+    cols.append(np.arange(m, dtype=np.int32))
     vals.append(diag)
     a = sparse.csr_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m)
     )
-    solution, info = cg(a, rhs, rtol=1e-8, maxiter=20 * m, M=sparse.diags(1.0 / diag))
+    del rows, cols, vals
+    solution, info = cg(a, rhs, rtol=1e-6, maxiter=10 * m, M=sparse.diags(1.0 / diag))
     if info != 0:
         return p  # not converged (it always has here): no better start than none
-    cell_p = solution[index[tuple(cell.T)]]
     centre = origin + (cell + 0.5) * c
-    p = cell_p + rest_density * ((x - centre) @ g)
+    p = solution[owner] + rest_density * ((x - centre) @ g)
     return np.maximum(p, 0.0)
