@@ -8,6 +8,7 @@ import pytest
 
 from coffeesim.geometry.walls import tank_wall
 from coffeesim.scene import loads_scene
+from coffeesim.scene.io import default_scene
 from coffeesim.sim.simulation import BlowUpError, Simulation
 from coffeesim.sph.boundary_akinci2012 import wall_offset
 from coffeesim.sph.solver import SafetyNet
@@ -211,3 +212,22 @@ size = [0.1, 0.2, 0.1]
         Simulation(scene).run(tmp_path / "run")
     assert "larger [simulation] stiffness" in str(err.value)
     assert "compressed by" in str(err.value) and " m)" in str(err.value)
+
+
+def test_wall_lists_are_the_same_when_only_points_in_reach_are_looked_up():
+    """BoundaryParticles.neighbours looks up only the points within reach of a wall (a cell
+    grid around the wall particles); the lists equal a lookup of every point, for points
+    inside, next to and far outside a cup and a tank."""
+    sim = Simulation(default_scene())  # a machine and a cup on the table
+    boundary = sim.boundary
+    rng = np.random.default_rng(3)
+    lo, hi = boundary.positions.min(axis=0), boundary.positions.max(axis=0)
+    span = hi - lo
+    points = rng.uniform(lo - 0.3 * span, hi + 0.3 * span, size=(20000, 3))
+    walls = boundary.positions[::7]
+    points = np.concatenate([points, walls + rng.normal(0.0, boundary.h, walls.shape)])
+    fast = boundary.neighbours(points)
+    full = boundary.grid.query(points)
+    assert np.array_equal(fast.offsets, full.offsets)
+    assert np.array_equal(fast.indices, full.indices)
+    assert 0 < np.count_nonzero(np.diff(full.offsets)) < len(points)

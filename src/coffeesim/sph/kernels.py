@@ -13,8 +13,8 @@ in one pass per step (``cubic_pairs``); a loop that needs the gradient rebuilds 
 positions, nabla_i W_ij = g_ij (x_i - x_j), and nabla_i W_ib = g_ib (x_i - xb_b) against the
 wall particles xb. The pressure iterations (``dfsph_*``, ``pressure_velocity_update``) stream
 the pair arrays once per pass: the gradient stored as float32 (pairs, 3) made 16 bytes a pair
-with the 4-byte index, g makes 8. The positions x_j they read instead are rows near x_i's,
-already in cache: the particles are Z-ordered. Measured at 54,000 particles (1.5 M
+with the 4-byte index, g makes 8. The positions x_j they read instead lie near x_i's in
+memory, already in cache: the particles are Z-ordered. Measured at 54,000 particles (1.5 M
 fluid pairs, 2-core Xeon, 2026-12-15): the pair arrays 17.8 -> 5.9 MiB; on one core a pass
 costs the same either way (density residual 3.4 ms, velocity update 2.6 ms: there the loops
 are bound by their arithmetic, not by the stream), but the 0.2 s dam break with 2 threads
@@ -29,8 +29,9 @@ passes read it per particle instead of looping over the wall pairs.
 Layout. The pressure passes (``dfsph_*``, ``pressure_velocity_update``) take positions,
 velocities and the walls' gradient sum by component, as (3, n) arrays (``xt``, ``vt``,
 ``wall_grad``), not as (n, 3) rows: a neighbour's x, y, z then come from three streams that
-the Z-order keeps in cache. Measured at 54,000 particles (2 threads, 2026-12-15): a density
-pass 1.58 -> 1.43 ms, a velocity pass 1.33 -> 1.20 ms, the results bit for bit the same.
+the Z-order keeps in cache. Measured at 54,000 particles (2 threads, 2026-12-15): alone, a
+density pass 1.58 -> 1.43 ms and a velocity pass 1.33 -> 1.20 ms; in the dam break's
+profile 1.93 -> 1.74 and 1.48 -> 1.42 ms; the results bit for bit the same.
 
 Inner loops index with unsigned integers (``_u(k)``, ``_u(ff_idx[k])``): numba then leaves
 out its negative-index wrap-around, which roughly halves the time of a pass over the pairs
@@ -133,6 +134,19 @@ def wall_gradient_sum(x, xb, psi, fb_off, fb_idx, fb_g, out):
         out[0, i] = bx
         out[1, i] = by
         out[2, i] = bz
+
+
+@njit(cache=True, parallel=True)
+def cells_marked(points, h, lo, marked, out):
+    """out_i = marked[floor(points_i / h) - lo] (boolean (n,)), False outside the grid marked
+    (a boolean array of cells of size h [m] whose first cell is lo (3,), int64)."""
+    nx, ny, nz = marked.shape
+    for i in prange(points.shape[0]):
+        cx = math.floor(points[i, 0] / h) - lo[0]
+        cy = math.floor(points[i, 1] / h) - lo[1]
+        cz = math.floor(points[i, 2] / h) - lo[2]
+        inside = 0 <= cx < nx and 0 <= cy < ny and 0 <= cz < nz
+        out[i] = inside and marked[cx, cy, cz]
 
 
 @njit(cache=True, parallel=True)
