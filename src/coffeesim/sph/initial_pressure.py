@@ -22,7 +22,7 @@ liquid too), a wall cell holds a wall particle and no liquid, every other cell i
 occupied cells are stored (sorted cell keys), so memory follows the liquid, not its bounding
 box. Between two liquid cells the flux is (p_b - p_a) / (rho_ab c), 1/rho_ab the mean of the
 cells' 1/rho; an air neighbour is p = 0 on the shared face (a ghost cell at -p); a wall
-neighbour adds its g . n c to the right-hand side. The matrix is symmetric and positive
+neighbour's face carries the flux g . n (the right-hand side). The matrix is symmetric and positive
 definite as soon as the liquid has a free surface; it is solved by conjugate gradients with a
 diagonal preconditioner (scipy). Each particle gets its cell's pressure, moved along the
 hydrostatic gradient rho g to the particle, and never below zero. Liquid with no wall under
