@@ -3,6 +3,8 @@
 - Liquid in a box open at the top starts with p = rho0 g depth (to 1e-6), two layers of
   different density with the weight of both; a drop in the air, or liquid leaning on a side wall
   with nothing under it, with none.
+- Liquid filling a mug, whose curved walls stand off the lattice, starts with 0.85-1.0 of
+  rho0 g depth below its top layers.
 - A column with an open face (a dam break at the instant its gate is gone) matches the
   analytic impulsive pressure within 1.5 % of rho0 g H everywhere (0.7 % measured).
 - A block of water set down at rest in a tank neither sags nor bounces: its mean height stays
@@ -121,3 +123,32 @@ size = [0.08, 0.16, 0.08]
         sim.step()
         heights.append(sim.state["x"][:, 1].mean())
     assert np.abs(np.array(heights) - start).max() < 0.3 * spacing
+
+
+def test_liquid_filling_a_mug_starts_near_hydrostatic():
+    """In a cup the wall particles lie up to 1.5 cells from the empty cells next to the liquid
+    (behind the wall's surface, and off the lattice at the curved walls): they still hold the
+    liquid up. Below its top three layers the mug's liquid starts with 0.85-1.0 of rho0 g
+    depth (0.93 median measured), and nowhere with more."""
+    spacing = 0.003
+    sim = Simulation(
+        loads_scene(f"""
+[simulation]
+particle_spacing = {spacing}
+[liquid]
+preset = "water"
+[machine]
+model = "none"
+[cup]
+model = "mug"
+fill = 0.7
+""")
+    )
+    x = sim.state["x"]
+    rho0 = sim.liquid.density
+    p = initial_pressure(x, np.full(len(x), rho0), sim.boundary.positions, spacing, G)
+    depth = x[:, 1].max() + spacing / 2 - x[:, 1]
+    ratio = p / (rho0 * 9.81 * depth)
+    deep = depth > 3 * spacing
+    assert 0.85 < np.median(ratio[deep]) <= 1.0
+    assert ratio.max() <= 1.0 + 1e-9

@@ -18,7 +18,9 @@ Barnes 1998, J. Fluid Mech. 374; Chorin's 1968 projection at t = 0).
 Discretised on cells of one particle spacing, aligned with the lattice of the liquid (one
 particle per cell for a spawned block): a liquid cell holds at least one particle (an empty
 cell with liquid on four of its six faces, a hole in a randomly sampled block, counts as
-liquid too), a wall cell holds a wall particle and no liquid, every other cell is air. Only
+liquid too), a wall cell holds a wall particle and no liquid or, below or beside the liquid,
+has one close by (``_ahead``: a wall's particles sit behind its surface, and at a curved
+wall the lattice keeps up to a spacing off it), every other cell is air. Only
 occupied cells are stored (sorted cell keys), so memory follows the liquid, not its bounding
 box. Between two liquid cells the flux is (p_b - p_a) / (rho_ab c), 1/rho_ab the mean of the
 cells' 1/rho; an air neighbour is p = 0 on the shared face (a ghost cell at -p); a wall
@@ -36,10 +38,50 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import cg
+from scipy.spatial import cKDTree
 
 _NEIGHBOURS = np.array(
     [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64
 )
+
+
+WALL_NEAR = 0.95
+"""An empty cell below or beside the liquid counts as wall when a wall particle lies within
+this many cells of its centre, ..."""
+
+WALL_REACH = 1.6
+"""... or within this many cells in the direction away from the liquid, inside the cone
+whose cosine is WALL_CONE (60 degrees; ``_ahead``)."""
+
+WALL_CONE = 0.5
+
+
+def _ahead(tree, walls: np.ndarray, centres: np.ndarray, d: np.ndarray, c: float) -> np.ndarray:
+    """Which cell centres q [m] (k, 3) have one of the wall particles b (walls, indexed by
+    tree, a cKDTree) within WALL_NEAR c, or within WALL_REACH c ahead along the unit axis
+    d: (b - q) . d >= WALL_CONE |b - q|. So a floor counts for the cell above it but not for
+    the cells beside the liquid at the floor's edge, where it lies a cell or more to the side.
+    Measured in a mug at 3 mm: the wall particles nearest the empty cells next to the liquid
+    lie 0.3-1.5 cells away, often well to the side; the floor under the empty cells beside a
+    block's bottom layer lies 1.1 cells to the side and must not count. The 16 nearest are
+    searched: at a corner the nearest few can all lie to the side."""
+    reach = WALL_REACH * c
+    _, idx = tree.query(centres, k=16, distance_upper_bound=reach)
+    hit = np.zeros(len(centres), dtype=bool)
+    for j in range(idx.shape[1]):
+        found = idx[:, j] < len(walls)
+        rel = walls[np.where(found, idx[:, j], 0)] - centres
+        dist = np.linalg.norm(rel, axis=1)
+        hit |= found & ((dist <= WALL_NEAR * c) | (rel @ d >= WALL_CONE * dist))
+    return hit
+
+
+def _member(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
+    """Which of keys are in sorted_keys (boolean, like keys)."""
+    if len(sorted_keys) == 0:
+        return np.zeros(len(keys), dtype=bool)
+    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+    return sorted_keys[at] == keys
 
 
 def initial_pressure(
@@ -76,8 +118,10 @@ def initial_pressure(
     owner = np.searchsorted(liquid, key(cell))
     m = len(liquid)
     wb = np.floor((walls - origin) / c).astype(np.int64)
-    wb = wb[np.all((wb >= 0) & (wb < dims), axis=1)]
-    wall = np.setdiff1d(key(wb), liquid)
+    in_box = np.all((wb >= 0) & (wb < dims), axis=1)
+    wall = np.setdiff1d(key(wb[in_box]), liquid)
+    inside = walls[in_box]
+    tree = cKDTree(inside) if len(inside) else None
 
     # 1/rho per liquid cell: the mean over its particles (holes get the liquid's mean).
     held = np.bincount(owner, minlength=m)
@@ -93,11 +137,18 @@ def initial_pressure(
         nb = liquid + step
         at = np.minimum(np.searchsorted(liquid, nb), m - 1)
         is_liquid = liquid[at] == nb
-        if len(wall):
-            wat = np.minimum(np.searchsorted(wall, nb), len(wall) - 1)
-            is_wall = (wall[wat] == nb) & ~is_liquid
-        else:
-            is_wall = np.zeros(m, dtype=bool)
+        is_wall = _member(wall, nb) & ~is_liquid
+        if float(g @ d) >= 0.0 and tree is not None:
+            # A wall the liquid rests on or leans against may hold no particle in the empty
+            # cell next to it: its particles sit behind its surface, and at a curved wall the
+            # lattice keeps up to a spacing off it. Such a cell counts as wall when a wall
+            # particle lies straight ahead of it along d (``_ahead``). Not above: a lid over
+            # the surface must be touching.
+            ask = np.flatnonzero(~is_liquid & ~is_wall)
+            if len(ask):
+                k = nb[ask]
+                ijk = np.stack([k // (dims[1] * dims[2]), (k // dims[2]) % dims[1], k % dims[2]])
+                is_wall[ask[_ahead(tree, inside, origin + (ijk.T + 0.5) * c, d, c)]] = True
         is_air = ~is_liquid & ~is_wall
         coeff = 0.5 * (inv_rho + inv_rho[at]) / c
         diag += np.where(is_liquid, coeff, 0.0) + np.where(is_air, 2.0 * inv_rho / c, 0.0)
