@@ -76,12 +76,12 @@ def _ahead(tree, walls: np.ndarray, centres: np.ndarray, d: np.ndarray, c: float
     return hit
 
 
-def _member(sorted_keys: np.ndarray, keys: np.ndarray) -> np.ndarray:
-    """Which of keys are in sorted_keys (boolean, like keys)."""
+def _lookup(sorted_keys: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(where, found): each key's index in sorted_keys, and whether it is there at all."""
     if len(sorted_keys) == 0:
-        return np.zeros(len(keys), dtype=bool)
+        return np.zeros(len(keys), dtype=np.int64), np.zeros(len(keys), dtype=bool)
     at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
-    return sorted_keys[at] == keys
+    return at, sorted_keys[at] == keys
 
 
 def initial_pressure(
@@ -108,8 +108,7 @@ def initial_pressure(
         return (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
 
     cell = np.floor((x - origin) / c).astype(np.int64)
-    liquid, owner = np.unique(key(cell), return_inverse=True)
-    owner = owner.ravel()
+    liquid = np.unique(key(cell))
     steps = np.array([(dims[1] * dims[2]) * d[0] + dims[2] * d[1] + d[2] for d in _NEIGHBOURS])
     # Holes: empty cells with liquid on four or more faces.
     around, count = np.unique((liquid[:, None] + steps[None, :]).ravel(), return_counts=True)
@@ -135,9 +134,8 @@ def initial_pressure(
     free_faces = 0
     for d, step in zip(_NEIGHBOURS, steps, strict=True):
         nb = liquid + step
-        at = np.minimum(np.searchsorted(liquid, nb), m - 1)
-        is_liquid = liquid[at] == nb
-        is_wall = _member(wall, nb) & ~is_liquid
+        at, is_liquid = _lookup(liquid, nb)
+        is_wall = _lookup(wall, nb)[1] & ~is_liquid
         if float(g @ d) >= 0.0 and tree is not None:
             # A wall the liquid rests on or leans against may hold no particle in the empty
             # cell next to it: its particles sit behind its surface, and at a curved wall the
