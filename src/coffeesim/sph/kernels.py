@@ -23,7 +23,7 @@ change between the lists' build and their last use (``integrate_positions`` inva
 the lists), so this is the stored gradient up to the float32 rounding of g; the direction is
 float64, more accurate than the float32 components were. Every sum is accumulated in float64.
 The walls' part of those passes, sum_b psi_b nabla_i W_ib, is the same in every pass of a
-step (the walls do not move): ``wall_gradient_sum`` takes it once per step, and the pressure
+step (the walls do not move): ``gradient_sum`` takes it once per step, and the pressure
 passes read it per particle instead of looping over the wall pairs.
 
 Layout. The pressure passes (``dfsph_*``, ``pressure_velocity_update``) take positions,
@@ -109,31 +109,32 @@ def cubic_pairs(x, offsets, indices, xs, weights, h, g, sums):
 
 
 @njit(cache=True, parallel=True)
-def wall_gradient_sum(x, xb, psi, fb_off, fb_idx, fb_g, out):
-    """out[:, i] = sum_b psi_b nabla_i W(x_i - xb_b) = sum_b psi_b g_ib (x_i - xb_b), out (3, n)
-    (by component, as the pressure passes read it: see "Layout" above).
+def gradient_sum(x, xs, weights, offsets, indices, g, out):
+    """out[:, i] = sum_j weights_j nabla_i W(x_i - xs_j) = sum_j weights_j g_ij (x_i - xs_j),
+    out (3, n) by component, over the CSR pairs with their gradient factors g.
 
-    The walls do not move, so within a step this sum is the same for every pass that needs
-    it (the DFSPH factor, the density rate, the pressure update): taken once per step, those
-    passes read three numbers per particle instead of looping over its wall pairs."""
+    With the walls' psi over the wall pairs it is the walls' gradient sum, the same for every
+    pressure pass of a step (the walls do not move): taken once per step, those passes read
+    three numbers per particle instead of looping over its wall pairs. With m_j / rho_j over
+    the fluid pairs it is Akinci's surface normal over h."""
     n = x.shape[0]
     for i in prange(n):
         xi = x[i, 0]
         yi = x[i, 1]
         zi = x[i, 2]
-        bx = 0.0
-        by = 0.0
-        bz = 0.0
-        for kk in range(fb_off[i], fb_off[i + 1]):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for kk in range(offsets[i], offsets[i + 1]):
             k = _u(kk)
-            b = _u(fb_idx[k])
-            c = psi[b] * fb_g[k]
-            bx += c * (xi - xb[b, 0])
-            by += c * (yi - xb[b, 1])
-            bz += c * (zi - xb[b, 2])
-        out[0, i] = bx
-        out[1, i] = by
-        out[2, i] = bz
+            j = _u(indices[k])
+            c = weights[j] * g[k]
+            sx += c * (xi - xs[j, 0])
+            sy += c * (yi - xs[j, 1])
+            sz += c * (zi - xs[j, 2])
+        out[0, i] = sx
+        out[1, i] = sy
+        out[2, i] = sz
 
 
 @njit(cache=True, parallel=True)
@@ -192,7 +193,7 @@ def dfsph_factor(xt, m, ff_off, ff_idx, ff_g, wall, wall_grad, h, alpha):
     """alpha_i = 1 / (|sum_j dW_ij + w_i sum_b psi_b dW_ib|^2 + m_i sum_j |dW_ij|^2 / m_j).
 
     dW_ij = g_ij (x_i - x_j) (the module docstring), xt the positions (3, n); sum_b psi_b
-    dW_ib is wall_grad (3, n), from ``wall_gradient_sum``. The pressure increment that
+    dW_ib is wall_grad (3, n), from ``gradient_sum``. The pressure increment that
     removes a density excess e_i is e_i alpha_i / dt^2 (P, see above). The boundary enters
     the first sum only (its particles do not move). Particles with an (almost) empty
     neighbourhood get alpha = 0 so they are never pressure-corrected.
@@ -678,34 +679,6 @@ def akinci_adhesion_w(r, h):
     # Rounding can make the bracket a hair negative at r = h; its exact value there is 0.
     s = max(-4.0 * r * r / h + 6.0 * r - 2.0 * h, 0.0)
     return 0.007 / h**3.25 * s**0.25
-
-
-@njit(cache=True, parallel=True)
-def akinci_normals(x, m, rho, ff_off, ff_idx, ff_g, h, out):
-    """Akinci's surface normals n_i = h sum_j (m_j/rho_j) dW_ij [-], into out (n, 3).
-
-    dW_ij = g_ij (x_i - x_j) is the gradient with respect to x_i, so n points into the
-    liquid; its length is about 0 in the bulk and of order 1 at the surface (the factor h
-    makes it dimensionless).
-    """
-    n = m.shape[0]
-    for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for kk in range(ff_off[i], ff_off[i + 1]):
-            k = _u(kk)
-            j = _u(ff_idx[k])
-            c = m[j] / rho[j] * ff_g[k]
-            sx += c * (xi - x[j, 0])
-            sy += c * (yi - x[j, 1])
-            sz += c * (zi - x[j, 2])
-        out[i, 0] = h * sx
-        out[i, 1] = h * sy
-        out[i, 2] = h * sz
 
 
 @njit(cache=True, parallel=True)

@@ -158,7 +158,7 @@ class Neighbourhood:
             )  # fmt: skip
             self.xt = np.ascontiguousarray(x.T)  # by component, for the pressure passes
             self.wall_grad = np.empty((3, len(x)))
-            kernels.wall_gradient_sum(
+            kernels.gradient_sum(
                 x, self.boundary.positions, self.boundary.psi, self.fb_off, self.fb_idx,
                 self.fb_g, self.wall_grad,
             )  # fmt: skip

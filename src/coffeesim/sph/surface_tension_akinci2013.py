@@ -188,8 +188,13 @@ class AkinciSurfaceTension:
         """acc += (cohesion + curvature + adhesion) / m_i [m/s^2] for positions x [m], masses
         m [kg], densities rho [kg/m^3] and the neighbourhood nb of x (a solver's
         ``Neighbourhood``, with the pairs' gradient factors)."""
-        normals = np.empty_like(x)
-        kernels.akinci_normals(x, m, rho, nb.ff_off, nb.ff_idx, nb.ff_g, self.h, normals)
+        # Akinci's normals n_i = h sum_j (m_j / rho_j) dW_ij [-]: dW_ij is the gradient with
+        # respect to x_i, so n points into the liquid; about 0 in the bulk, of order 1 at the
+        # surface (h makes it dimensionless).
+        by_component = np.empty((3, len(x)))
+        kernels.gradient_sum(x, x, m / rho, nb.ff_off, nb.ff_idx, nb.ff_g, by_component)
+        normals = np.ascontiguousarray(by_component.T)
+        normals *= self.h
         kernels.akinci_surface_tension(
             x, m, rho, normals, nb.ff_off, nb.ff_idx, boundary.positions, boundary.psi,
             nb.fb_off, nb.fb_idx, self.h, self.rest_density, self.gamma, self.gamma_n, self.beta,
