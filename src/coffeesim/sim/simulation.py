@@ -35,6 +35,7 @@ from ..sph.boundary_akinci2012 import BoundaryParticles, wall_offset
 from ..sph.classic import Classic
 from ..sph.dfsph import DFSPH
 from ..sph.emitter import Emitter
+from ..sph.energy_budget import EnergyBudget, mechanical_energy
 from ..sph.heat_cleary1999 import CupHeat, HeatConduction, cup_heat_capacity
 from ..sph.mixing_cleary1999 import LiquidMix, Mixing
 from ..sph.neighbours import zorder_permutation
@@ -671,21 +672,49 @@ class Simulation:
         if self.steps and self.steps % REORDER_EVERY == 0 and len(self.state):
             self.state.reorder(zorder_permutation(self.state["x"], self.h))
             self.solver.invalidate()
+        budget = self.solver.budget
         if len(self.state) == 0:
             dt = min(dt_max, self.params.max_time_step)
             self.time += dt
             self.steps += 1
-            self._emit(self.time - dt, self.time)
+            if budget is not None:
+                budget.time = self.time
+            self._emit_booked(self.time - dt, self.time)
             return StepInfo(dt=dt, limit="max_time_step")
         info = self.solver.step(self.state, dt_max)
         t0 = self.time
         self.time += info.dt
         self.steps += 1
         self._check_health(info)
+        e0 = self._energy() if budget is not None else 0.0
         self._remove_escaped()
-        self._hold_inflow()
-        self._emit(t0, self.time)
+        if budget is not None:
+            budget.outside("removal", e0, self._energy())
+        self._emit_booked(t0, self.time)
         return info
+
+    def _emit_booked(self, t0: float, t1: float) -> None:
+        """The pours' guides and new particles over (t0, t1], booked as ``inflow`` with the
+        energy budget when one is attached."""
+        budget = self.solver.budget
+        e0 = self._energy() if budget is not None else 0.0
+        self._hold_inflow()
+        self._emit(t0, t1)
+        if budget is not None:
+            budget.outside("inflow", e0, self._energy())
+
+    def attach_budget(self, keep_steps: bool = True) -> EnergyBudget:
+        """Records the liquid's energy budget from the next step on (energy_budget.py): the
+        work of each force per step, and what the pours add and the domain's edge takes."""
+        budget = EnergyBudget(np.asarray(self.params.gravity), keep_steps=keep_steps)
+        budget.time = self.time
+        self.solver.budget = budget
+        return budget
+
+    def _energy(self) -> float:
+        """The liquid's mechanical energy E [J] (energy_budget.mechanical_energy)."""
+        st = self.state
+        return mechanical_energy(st["mass"], st["x"], st["v"], self.params.gravity)
 
     def _hold_inflow(self) -> None:
         """Puts particles still in their first layer intervals back on their exit path."""

@@ -43,19 +43,50 @@ class Classic(Solver):
         x, v, m = state["x"], state["v"], state["mass"]
         acc = np.empty_like(v)
         acc[:] = self.gravity
+        parts = {}
         if p.buoyancy > 0.0:
-            acc += (p.buoyancy * (rho - p.rest_density) / rho)[:, None] * self.gravity
+            parts["buoyancy"] = (p.buoyancy * (rho - p.rest_density) / rho)[:, None] * self.gravity
+            acc += parts["buoyancy"]
         bnd = self.boundary
-        kernels.classic_forces(
-            x, v, m, rho, pressure, nb.ff_off, nb.ff_idx, bnd.positions, bnd.psi, bnd.friction,
-            nb.fb_off, nb.fb_idx, p.h, p.effective_kinematic_viscosity * p.rest_density,
-            p.viscosity, self.wall_friction_factors(), acc,
-        )  # fmt: skip
-        self.add_surface_tension(state, acc)
+        mu = p.effective_kinematic_viscosity * p.rest_density
+
+        def forces(pressure, psi, mu, mu_wall, out):
+            kernels.classic_forces(
+                x, v, m, rho, pressure, nb.ff_off, nb.ff_idx, bnd.positions, psi, bnd.friction,
+                nb.fb_off, nb.fb_idx, p.h, mu, mu_wall, self.wall_friction_factors(), out,
+            )  # fmt: skip
+
+        budget = self.budget
+        if budget is None:
+            forces(pressure, bnd.psi, mu, p.viscosity, acc)
+            self.add_surface_tension(state, acc)
+        else:
+            # The energy budget takes the forces apart (they are linear in p, mu and mu_wall).
+            budget.begin(state)
+            none = np.zeros(len(state))
+            for name, args in (
+                ("pressure", (pressure, np.zeros(len(bnd)), 0.0, 0.0)),
+                ("wall_pressure", (pressure, bnd.psi, 0.0, 0.0)),
+                ("viscosity", (none, bnd.psi, mu, 0.0)),
+                ("wall_friction", (none, bnd.psi, 0.0, p.viscosity)),
+            ):
+                parts[name] = np.zeros_like(v)
+                forces(*args, parts[name])
+            parts["wall_pressure"] -= parts["pressure"]
+            parts["surface_tension"] = np.zeros_like(v)
+            self.add_surface_tension(state, parts["surface_tension"])
+            for name, part in parts.items():
+                if name != "buoyancy":
+                    acc += part
         dt, limit = self.time_step(state, dt_max, sound=True)
         self.advance_transport(state, dt)
         v += dt * acc
+        if budget is not None:
+            for name, part in parts.items():
+                budget.velocity_change(name, dt * part)
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
+        if budget is not None:
+            budget.end(state)
         return StepInfo(dt=dt, limit=limit, density_error=error, wall_hits=hits)

@@ -46,6 +46,9 @@ class DFSPH(Solver):
     name = "dfsph"
 
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
+        budget = self.budget
+        if budget is not None:
+            budget.begin(state)
         fresh = "kappa" not in state
         if fresh:
             # Before this step's neighbour lists exist: the grid solve's memory comes and goes
@@ -70,6 +73,8 @@ class DFSPH(Solver):
         dt, limit = self.time_step(state, dt_max, sound=False)
         self.advance_transport(state, dt)
         v += dt * acc
+        if budget is not None:
+            self.record_non_pressure(dt)
         kv = state.ensure("kappa_v")
         kv *= dt_prev / dt  # kappa_v ~ 1/dt: keep the warm start's velocity change
 
@@ -79,6 +84,8 @@ class DFSPH(Solver):
         )
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
+        if budget is not None:
+            budget.end(state)
         return StepInfo(
             dt=dt,
             limit=limit,
@@ -99,6 +106,7 @@ class DFSPH(Solver):
         ``initial`` kappa is the initial pressure (initial_pressure.py), applied in full."""
         p = self.params
         m, rho = state["mass"], state["density"]
+        v_before = state["v"].copy() if self.budget is not None else None
         vt = np.ascontiguousarray(state["v"].T)  # by component, as the kernels take it
         name = "kappa_v" if divergence else "kappa"
         kappa = state.ensure(name)
@@ -146,4 +154,9 @@ class DFSPH(Solver):
         # The last residual evaluation added an increment that was not applied.
         kappa -= pn / p_per_kappa
         state["v"][:] = vt.T
+        if self.budget is not None:
+            wall_dv = self.wall_pressure_change(state, kappa * p_per_kappa, wall, dt)
+            self.budget.pressure_change(
+                "divergence" if divergence else "pressure", state["v"] - v_before, wall_dv
+            )
         return iterations, error

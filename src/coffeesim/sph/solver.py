@@ -25,6 +25,7 @@ from .surface_tension_akinci2013 import time_step_limit as akinci_time_step_limi
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from .energy_budget import EnergyBudget
     from .heat_cleary1999 import HeatConduction
     from .mixing_cleary1999 import Mixing
 
@@ -222,6 +223,7 @@ class Solver:
     surface_tension_model = "akinci2013"  # or "colour_field" (Mueller 2003, the classic solver)
     akinci: AkinciSurfaceTension | None = None  # built from the parameters at first use
     transport: Sequence[Transport] = ()  # mixing and heat, advanced once per step
+    budget: EnergyBudget | None = None  # records the work of each force when attached
 
     def __init__(self, params: FluidParameters, boundary: BoundaryParticles, net: SafetyNet):
         self.params = params
@@ -301,7 +303,11 @@ class Solver:
         return rho
 
     def non_pressure_acceleration(self, state: ParticleState) -> np.ndarray:
-        """Gravity, physical viscosity with wall friction and surface tension [m/s^2]."""
+        """Gravity, physical viscosity with wall friction and surface tension [m/s^2].
+
+        With an energy budget attached the parts are taken apart (``self.parts``: name ->
+        acceleration [m/s^2] (n, 3), gravity left out), at the cost of a second viscosity
+        pass."""
         p = self.params
         nb = self.neighbours(state)
         x, v, m, rho = state["x"], state["v"], state["mass"], state["density"]
@@ -313,14 +319,44 @@ class Solver:
         else:
             nu_wall = np.full(len(state), p.kinematic_viscosity)
             nu = np.full(len(state), p.effective_kinematic_viscosity)
-        if nu.max(initial=0.0) > 0.0:
+
+        def viscosity(nu, nu_wall, out):
             kernels.viscosity_morris(
                 x, v, m, rho, nb.ff_off, nb.ff_idx, nb.ff_g, self.boundary.positions,
                 self.boundary.psi, self.boundary.friction, nb.fb_off, nb.fb_idx, nb.fb_g,
-                nu, nu_wall, self.wall_friction_factors(), p.h, p.rest_density, acc,
+                nu, nu_wall, self.wall_friction_factors(), p.h, p.rest_density, out,
             )  # fmt: skip
+
+        self.parts = {}
+        if self.budget is not None:
+            none = np.zeros(len(state))
+            for name, args in (("viscosity", (nu, none)), ("wall_friction", (none, nu_wall))):
+                part = np.zeros_like(v)
+                viscosity(*args, part)
+                self.parts[name] = part
+            part = np.zeros_like(v)
+            self.add_surface_tension(state, part)
+            self.parts["surface_tension"] = part
+            for part in self.parts.values():
+                acc += part
+            return acc
+        if nu.max(initial=0.0) > 0.0:
+            viscosity(nu, nu_wall, acc)
         self.add_surface_tension(state, acc)
         return acc
+
+    def record_non_pressure(self, dt: float) -> None:
+        """Books the parts of the last ``non_pressure_acceleration`` over dt [s] with the
+        energy budget."""
+        for name, part in self.parts.items():
+            self.budget.velocity_change(name, dt * part)
+
+    def wall_pressure_change(self, state: ParticleState, pn: np.ndarray, wall: np.ndarray,
+                             dt: float) -> np.ndarray:  # fmt: skip
+        """The walls' part [m/s] (n, 3) of ``kernels.pressure_velocity_update`` for P = pn
+        over dt [s]: -dt w_i P_i / m_i sum_b psi_b dW_ib (energy budget)."""
+        c = -dt * wall * pn / state["mass"]
+        return (c * self.neighbours(state).wall_grad).T
 
     def kinematic_viscosities(self, state: ParticleState) -> np.ndarray:
         """Each particle's physical kinematic viscosity mu/rho0 [m^2/s] (per particle where
@@ -405,6 +441,8 @@ class Solver:
             x += dt * vx
         else:
             x += dt * v
+        if self.budget is not None:
+            self.budget.moved(dt, x_old, x, v)
         self.nb.valid = False
         return self.net.apply(x_old, x, v)
 

@@ -25,6 +25,9 @@ class WCSPH(Solver):
 
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
         p = self.params
+        budget = self.budget
+        if budget is not None:
+            budget.begin(state)
         rho = self.compute_density(state)
         c = p.sound_speed
         b = p.rest_density * c * c / TAIT_EXPONENT
@@ -38,12 +41,20 @@ class WCSPH(Solver):
         self.advance_transport(state, dt)
         v = state["v"]
         v += dt * acc
+        if budget is not None:
+            self.record_non_pressure(dt)
         # The shared update subtracts dt * (pressure acceleration), P = p / delta^2.
         pairs = self.pair_arguments(state, self.wall_weights(state))
         vt = np.ascontiguousarray(v.T)  # by component, as the kernel takes it
-        kernels.pressure_velocity_update(vt, p_over_rho2 * m * m, *pairs, dt)
+        pn = p_over_rho2 * m * m
+        kernels.pressure_velocity_update(vt, pn, *pairs, dt)
+        if budget is not None:
+            wall_dv = self.wall_pressure_change(state, pn, pairs[5], dt)
+            budget.pressure_change("pressure", vt.T - v, wall_dv)
         v[:] = vt.T
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
         hits = self.integrate_positions(state, dt)
         self.last_dt = dt
+        if budget is not None:
+            budget.end(state)
         return StepInfo(dt=dt, limit=limit, density_error=error, wall_hits=hits)
