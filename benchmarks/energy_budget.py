@@ -19,6 +19,7 @@ import sys
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from coffeesim.scene import SceneError, load_scene
 from coffeesim.sim.simulation import Simulation
@@ -39,6 +40,36 @@ SHORT = {
     "inflow": "inflow",
     "removal": "removal",
 }
+
+
+def print_where(sim: Simulation, budget, shown: list[str]) -> None:
+    """Where the work went: the solver's terms summed over the particles in each region of the
+    liquid as it is at the end, by distance to the nearest wall particle (in spacings) and by
+    height within the liquid (thirds of its span)."""
+    st = sim.state
+    s = sim.spacing
+    if len(sim.boundary):
+        wall_d = cKDTree(sim.boundary.positions).query(st["x"])[0] / s
+    else:
+        wall_d = np.full(len(st), np.inf)
+    y = st["x"][:, 1]
+    lo, hi = float(y.min()), float(y.max())
+    third = (y - lo) / max(hi - lo, 1e-12)
+    regions = {
+        "by a wall (< 1.5 spacings)": wall_d < 1.5,
+        "1.5-3 spacings from walls": (wall_d >= 1.5) & (wall_d < 3.0),
+        "farther from walls": wall_d >= 3.0,
+        "lowest third": third < 1 / 3,
+        "middle third": (third >= 1 / 3) & (third < 2 / 3),
+        "highest third": third >= 2 / 3,
+    }
+    terms = [t for t in shown if t in budget.by_id]
+    ids = st["id"]
+    print("\nWhere (the liquid present at the end, its work over the run) [mJ]:")
+    print(f"  {'region':28} {'n':>6} " + " ".join(f"{SHORT[t]:>8}" for t in terms))
+    for name, sel in regions.items():
+        row = [float(budget.by_id[t][ids[sel]].sum()) * 1e3 for t in terms]
+        print(f"  {name:28} {int(sel.sum()):6d} " + " ".join(f"{w:+8.3f}" for w in row))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             update={"liquid": scene.liquid.model_copy(update={"surface_tension": 0.0})}
         )
     sim = Simulation(scene)
-    budget = sim.attach_budget(keep_steps=False)
+    budget = sim.attach_budget(keep_steps=False, per_particle=True)
     st = sim.state
     floor = scene.tank.min[1] if scene.tank is not None else 0.0
     release = releasable_energy(st["mass"], st["x"], sim.params.gravity, floor)
@@ -122,6 +153,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {t:16} {w * 1e3:+11.4f} mJ{share}")
     print(f"  safety-net corrections: {all_hits:,} in {all_ps:,} particle-steps "
           f"({all_hits / max(all_ps, 1):.2e} per particle-step)")  # fmt: skip
+    if len(st):
+        print_where(sim, budget, shown)
     if gains:
         print(f"\nE rose without inflow in {len(gains)} of {rows} intervals:")
         for t, own, top, w in gains:

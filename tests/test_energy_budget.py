@@ -155,3 +155,43 @@ def test_releasable_energy():
     x = np.array([[0.0, 1.0, 0.0], [5.0, 0.5, 0.0]])
     assert releasable_energy(m, x, (0.0, -10.0, 0.0), 0.5) == pytest.approx(5.0)
     assert releasable_energy(m, x, (0.0, 0.0, 0.0), 0.0) == 0.0
+
+
+def test_per_particle_shares_add_up_to_the_totals():
+    """Each particle's share, booked by id through the Z-order reorderings, sums to the term."""
+    sim = Simulation(loads_scene(drop_scene("dfsph")))
+    budget = sim.attach_budget(keep_steps=False, per_particle=True)
+    while sim.steps < 60:  # past two reorderings (every 25 steps)
+        sim.step()
+    release = releasable_energy(sim.state["mass"], sim.state["x"], sim.params.gravity, 0.0)
+    for term, per_id in budget.by_id.items():
+        assert per_id.sum() == pytest.approx(budget.totals[term], abs=1e-12 * release), term
+    assert budget.by_id["wall_pressure"].sum() != 0.0
+    assert len(budget.by_id["pressure"]) >= len(sim.state)
+
+
+def _benchmark():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "energy_budget.py"
+    spec = importlib.util.spec_from_file_location("energy_budget_benchmark", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_benchmark_prints_a_budget(tmp_path, capsys):
+    scene = tmp_path / "drop.toml"
+    scene.write_text(drop_scene("dfsph"))
+    assert _benchmark().main([str(scene), "--duration", "0.03", "--interval", "0.01"]) == 0
+    out = capsys.readouterr().out
+    assert "Totals over 0.030 s" in out
+    assert "wall_pressure" in out and "Where" in out
+
+
+def test_the_benchmark_refuses_a_missing_scene(tmp_path, capsys):
+    assert _benchmark().main([str(tmp_path / "none.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "none.toml" in err
+    assert "Traceback" not in err

@@ -703,10 +703,13 @@ class Simulation:
         if budget is not None:
             budget.outside("inflow", e0, self._energy())
 
-    def attach_budget(self, keep_steps: bool = True) -> EnergyBudget:
+    def attach_budget(self, keep_steps: bool = True, per_particle: bool = False) -> EnergyBudget:
         """Records the liquid's energy budget from the next step on (energy_budget.py): the
-        work of each force per step, and what the pours add and the domain's edge takes."""
-        budget = EnergyBudget(np.asarray(self.params.gravity), keep_steps=keep_steps)
+        work of each force per step, and what the pours add and the domain's edge takes; with
+        per_particle, also each particle's share of the solver's terms (by particle id)."""
+        budget = EnergyBudget(
+            np.asarray(self.params.gravity), keep_steps=keep_steps, per_particle=per_particle
+        )
         budget.time = self.time
         self.solver.budget = budget
         return budget

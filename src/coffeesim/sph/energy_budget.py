@@ -87,22 +87,26 @@ class EnergyBudget:
     A solver step calls ``begin`` with the state, then ``velocity_change`` for every
     increment of the velocities it applies and ``moved`` when it moves the particles;
     ``end`` closes the step. ``steps`` keeps a ``StepBudget`` per step; ``totals`` the work
-    of each term over the run [J]."""
+    of each term over the run [J]; with ``per_particle``, ``by_id[term]`` the work each
+    particle received over the run [J], indexed by its id (where the liquid gains energy)."""
 
     gravity: np.ndarray
     steps: list[StepBudget] = field(default_factory=list)
     totals: dict[str, float] = field(default_factory=lambda: dict.fromkeys(TERMS, 0.0))
     keep_steps: bool = True
     time: float = 0.0  # s, advanced by each step's dt
+    per_particle: bool = False  # also book each particle's share, by particle id (``by_id``)
 
     def __post_init__(self):
         self.gravity = np.asarray(self.gravity, dtype=np.float64)
         self._open = False
+        self.by_id: dict[str, np.ndarray] = {}
 
     # -- a solver step ----------------------------------------------------------------------
     def begin(self, state) -> None:
         """Start of a solver step: remembers v^n, x^n and E^n."""
         self._m = state["mass"].copy()
+        self._ids = state["id"].copy() if self.per_particle else None
         self._x0 = state["x"].copy()
         self._v0 = state["v"].copy()
         self._e0 = mechanical_energy(self._m, self._x0, self._v0, self.gravity)
@@ -141,15 +145,18 @@ class EnergyBudget:
         m, g, dt = self._m, self.gravity, self._dt
         x1, v1 = state["x"], state["v"]
         vbar = 0.5 * (self._v0 + v1)
-        work = dict.fromkeys(TERMS, 0.0)
-        for name, dv in [*self._dv.items(), ("safety_net", v1 - self._v_before_net)]:
-            work[name] += float(np.dot(m, np.einsum("ij,ij->i", dv, vbar)))
+        parts = {name: np.einsum("ij,ij->i", dv, vbar) for name, dv in self._dv.items()}
+        net = np.einsum("ij,ij->i", v1 - self._v_before_net, vbar) - (x1 - self._x_moved) @ g
+        parts["safety_net"] = net
         # Gravity's increment dt g is no term: it balances the potential energy of the move,
         # up to what moving with v^{n+1} instead of vbar leaves (semi-implicit Euler).
-        work["integration"] += dt * float(np.dot(m, (vbar - self._v_before_net) @ g))
-        drift = self._x_moved - self._x0 - dt * self._v_before_net
-        work["xsph"] -= float(np.dot(m, drift @ g))
-        work["safety_net"] -= float(np.dot(m, (x1 - self._x_moved) @ g))
+        parts["integration"] = dt * ((vbar - self._v_before_net) @ g)
+        parts["xsph"] = -((self._x_moved - self._x0 - dt * self._v_before_net) @ g)
+        work = dict.fromkeys(TERMS, 0.0)
+        for name, per in parts.items():
+            work[name] += float(np.dot(m, per))
+            if self.per_particle:
+                self._book(name, m * per)
         e1 = mechanical_energy(m, x1, v1, g)
         closure = (e1 - self._e0) - sum(work.values())
         self.time += dt
@@ -159,6 +166,17 @@ class EnergyBudget:
         if self.keep_steps:
             self.steps.append(step)
         return step
+
+    def _book(self, name: str, values: np.ndarray) -> None:
+        ids = self._ids
+        top = int(ids.max(initial=-1)) + 1
+        arr = self.by_id.get(name)
+        if arr is None or len(arr) < top:
+            grown = np.zeros(max(top, 2 * len(arr) if arr is not None else top))
+            if arr is not None:
+                grown[: len(arr)] = arr
+            arr = self.by_id[name] = grown
+        arr[ids] += values  # ids are unique
 
     # -- outside the solver step ------------------------------------------------------------
     def outside(self, name: str, before: float, after: float) -> None:

@@ -232,6 +232,7 @@ class Solver:
         self.nb = Neighbourhood(params.h, boundary, with_gradients=self.kernel == "cubic")
         self.gravity = np.asarray(params.gravity, dtype=np.float64)
         self.last_dt = params.max_time_step
+        self.parts: dict[str, np.ndarray] = {}  # the last non-pressure parts (energy budget)
 
     # -- set-up -------------------------------------------------------------------------------
     def particle_mass(self, rest_density: float | None = None) -> float:
