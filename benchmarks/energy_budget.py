@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     st = sim.state
     floor = scene.tank.min[1] if scene.tank is not None else 0.0
     release = releasable_energy(st["mass"], st["x"], sim.params.gravity, floor)
-    e0 = sim._energy() if len(st) else 0.0
+    e0 = sim.energy() if len(st) else 0.0
     duration = scene.simulation.duration
     print(f"{args.scene}: {scene.simulation.solver}, {len(st):,} particles, "
           f"{len(sim.boundary):,} wall particles, {duration:g} s; E(0) = {e0 * 1e3:.3f} mJ, "
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         particle_steps += len(st)
         if sim.time >= min(next_row, duration) - 1e-12:
             work = {t: budget.totals[t] - last[t] for t in TERMS}
-            e = sim._energy() if len(st) else 0.0
+            e = sim.energy() if len(st) else 0.0
             speed = np.linalg.norm(st["v"], axis=1) if len(st) else np.zeros(1)
             per_ps = hits / particle_steps if particle_steps else 0.0
             print(f"{sim.time:6.3f} {(e - e_last) * 1e3:+9.4f} {speed.mean() * 1e3:7.1f} "
@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             next_row += args.interval
             rows += 1
     wall = time.perf_counter() - t_start
-    total = sim._energy() - e0 if len(st) else 0.0
+    total = sim.energy() - e0 if len(st) else 0.0
     print(f"\nTotals over {sim.time:.3f} s ({sim.steps} steps, {wall:.0f} s wall): "
           f"dE = {total * 1e3:+.4f} mJ" + (f" ({total / release * 100:+.3f} % of release)"
                                            if release > 0 else ""))  # fmt: skip

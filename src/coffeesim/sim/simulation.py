@@ -686,10 +686,10 @@ class Simulation:
         self.time += info.dt
         self.steps += 1
         self._check_health(info)
-        e0 = self._energy() if budget is not None else 0.0
+        e0 = self.energy() if budget is not None else 0.0
         self._remove_escaped()
         if budget is not None:
-            budget.outside("removal", e0, self._energy())
+            budget.outside("removal", e0, self.energy())
         self._emit_booked(t0, self.time)
         return info
 
@@ -697,11 +697,11 @@ class Simulation:
         """The pours' guides and new particles over (t0, t1], booked as ``inflow`` with the
         energy budget when one is attached."""
         budget = self.solver.budget
-        e0 = self._energy() if budget is not None else 0.0
+        e0 = self.energy() if budget is not None else 0.0
         self._hold_inflow()
         self._emit(t0, t1)
         if budget is not None:
-            budget.outside("inflow", e0, self._energy())
+            budget.outside("inflow", e0, self.energy())
 
     def attach_budget(self, keep_steps: bool = True, per_particle: bool = False) -> EnergyBudget:
         """Records the liquid's energy budget from the next step on (energy_budget.py): the
@@ -714,7 +714,7 @@ class Simulation:
         self.solver.budget = budget
         return budget
 
-    def _energy(self) -> float:
+    def energy(self) -> float:
         """The liquid's mechanical energy E [J] (energy_budget.mechanical_energy)."""
         st = self.state
         return mechanical_energy(st["mass"], st["x"], st["v"], self.params.gravity)
