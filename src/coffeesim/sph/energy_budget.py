@@ -74,11 +74,6 @@ class StepBudget:
     work: dict[str, float]
     closure: float
 
-    @property
-    def change(self) -> float:
-        """Change of E over the step [J]: the sum of the terms."""
-        return float(sum(self.work.values()))
-
 
 @dataclass
 class EnergyBudget:
@@ -128,12 +123,11 @@ class EnergyBudget:
         self.velocity_change(name, dv - wall_dv)
         self.velocity_change("wall_" + name, wall_dv)
 
-    def moved(self, dt: float, x_old, x_moved, v_before_net) -> None:
-        """The position update of the step: particles moved from x_old to x_moved [m] (n, 3)
-        in dt [s] while their velocity was v_before_net [m/s] (n, 3) (XSPH moves them with
-        another); the safety net acts on the state after this call."""
+    def moved(self, dt: float, x_moved, v_before_net) -> None:
+        """The position update of the step: particles moved from where ``begin`` found them to
+        x_moved [m] (n, 3) in dt [s] while their velocity was v_before_net [m/s] (n, 3) (XSPH
+        moves them with another); the safety net acts on the state after this call."""
         self._dt = dt
-        self._x0 = np.array(x_old, dtype=np.float64)
         self._x_moved = np.array(x_moved, dtype=np.float64)
         self._v_before_net = np.array(v_before_net, dtype=np.float64)
 

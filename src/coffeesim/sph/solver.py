@@ -443,7 +443,7 @@ class Solver:
         else:
             x += dt * v
         if self.budget is not None:
-            self.budget.moved(dt, x_old, x, v)
+            self.budget.moved(dt, x, v)
         self.nb.valid = False
         return self.net.apply(x_old, x, v)
 

@@ -44,12 +44,13 @@ class WCSPH(Solver):
         if budget is not None:
             self.record_non_pressure(dt)
         # The shared update subtracts dt * (pressure acceleration), P = p / delta^2.
-        pairs = self.pair_arguments(state, self.wall_weights(state))
+        wall = self.wall_weights(state)
+        pairs = self.pair_arguments(state, wall)
         vt = np.ascontiguousarray(v.T)  # by component, as the kernel takes it
         pn = p_over_rho2 * m * m
         kernels.pressure_velocity_update(vt, pn, *pairs, dt)
         if budget is not None:
-            wall_dv = self.wall_pressure_change(state, pn, pairs[5], dt)
+            wall_dv = self.wall_pressure_change(state, pn, wall, dt)
             budget.pressure_change("pressure", vt.T - v, wall_dv)
         v[:] = vt.T
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
