@@ -49,8 +49,8 @@ def density_change(solver, state, dv: np.ndarray, dt: float) -> np.ndarray:
     x, m = state["x"], state["mass"]
     i = np.repeat(np.arange(len(x)), np.diff(nb.ff_off))
     j = nb.ff_idx.astype(np.int64)
-    pair = nb.ff_g[:, None] * np.einsum("ij,ij->i", dv[i] - dv[j], x[i] - x[j])[:, None]
-    fluid = np.bincount(i, weights=pair[:, 0], minlength=len(x))
+    pair = nb.ff_g * np.einsum("ij,ij->i", dv[i] - dv[j], x[i] - x[j])
+    fluid = np.bincount(i, weights=pair, minlength=len(x))
     wall = solver.wall_weights(state) * np.einsum("ij,ji->i", dv, nb.wall_grad)
     return dt * m * (fluid + wall)
 
