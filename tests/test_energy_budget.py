@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from benchmark_scripts import load_benchmark
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.energy_budget import TERMS, mechanical_energy, releasable_energy
@@ -171,14 +172,7 @@ def test_per_particle_shares_add_up_to_the_totals():
 
 
 def _benchmark():
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "energy_budget.py"
-    spec = importlib.util.spec_from_file_location("energy_budget_benchmark", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("energy_budget")
 
 
 def test_the_benchmark_prints_a_budget(tmp_path, capsys):

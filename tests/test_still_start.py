@@ -1,10 +1,8 @@
 """benchmarks/still_start.py: the pressure operator's modes on a lattice, one converged step."""
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
+from benchmark_scripts import load_benchmark
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
 
@@ -28,11 +26,7 @@ size = [0.048, 0.048, 0.048]
 
 
 def _benchmark():
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "still_start.py"
-    spec = importlib.util.spec_from_file_location("still_start_benchmark", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("still_start")
 
 
 def test_a_hydrostatic_pressure_holds_the_lattice_up_with_g_and_compresses_nothing():
