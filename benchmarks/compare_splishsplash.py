@@ -183,34 +183,51 @@ def run_ours(spacing: float, duration: float) -> dict:
 # -- SPlisHSPlasH -------------------------------------------------------------------------------
 
 
-def their_scene(spacing: float, folder: Path, gamma: float, boundary: str = "particles") -> Path:
-    """SPlisHSPlasH's JSON scene of the same dam break, written into folder, with walls of
-    boundary particles (Akinci 2012, as ours; the mesh on our walls' sample plane) or
-    volume maps (Bender 2019; the mesh WALL_MARGIN_RADII radii outside our tank)."""
+def unit_box() -> Path:
+    """SPlisHSPlasH's box mesh (models/UnitBox.obj of its installation)."""
     import pysplishsplash
 
-    r = spacing / 2.0
-    margin = WALL_MARGIN_RADII * r if boundary == "volume-map" else AKINCI_OFFSET * spacing
     data = Path(pysplishsplash.__file__).parent.parent.parent.parent / "bin" / "data"
     candidates = (data / "models" / "UnitBox.obj", Path(sys.prefix) / "bin/data/models/UnitBox.obj")
     box = next((p for p in candidates if p.exists()), None)
     if box is None:
         sys.exit("SPlisHSPlasH's models/UnitBox.obj was not found next to the installation")
-    size = [t + 2 * margin for t in TANK]
-    centre = [t / 2 for t in TANK]
-    # A block [a, b] along an axis gets round((b - a) / (2 r)) - 1 particles, the first at
-    # a + 2 r (SPlisHSPlasH's regular sampling): start half a spacing outside ours.
-    start = [-0.5 * spacing] * 3
-    end = [c + 0.5 * spacing for c in COLUMN]
-    scene = {
+    return box
+
+
+def splishsplash_scene(
+    *, radius: float, gravity, max_dt: float, cfl: float, density_tol: float,
+    divergence_tol: float, max_iterations: int, rho0: float, nu: float, gamma: float | None,
+    lo, hi, start, end, boundary: str, map_cell: float,
+) -> dict:  # fmt: skip
+    """SPlisHSPlasH's DFSPH scene (its JSON, as a dict): one block of water [start, end] [m]
+    of particles of the given radius [m], in the box [lo, hi] [m] as a wall mesh of boundary
+    particles or a volume map (boundary), with our tolerances (fractions), CFL factor, largest
+    step [s], rest density [kg/m^3], kinematic viscosity [m^2/s] and Akinci 2013 surface
+    tension gamma (None: off); map_cell [m] the volume map's cell."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    size = (hi - lo).tolist()
+    material = {
+        "id": "Fluid",
+        "density0": rho0,
+        "viscosityMethod": 1,
+        "Standard viscosity": {"viscosity": nu, "viscosityBoundary": nu},
+        "surfaceTensionMethod": 0 if gamma is None else 2,
+    }
+    if gamma is not None:
+        material["Akinci et al. 2013"] = {
+            "surfaceTension": gamma,
+            "surfaceTensionBoundary": 10 * gamma,
+        }
+    return {
         "Configuration": {
-            "particleRadius": r,
+            "particleRadius": radius,
             "simulationMethod": 4,
-            "gravitation": [0, -9.81, 0],
-            "timeStepSize": MAX_DT,
+            "gravitation": list(gravity),
+            "timeStepSize": max_dt,
             "cflMethod": 1,
-            "cflFactor": CFL,
-            "cflMaxTimeStepSize": MAX_DT,
+            "cflFactor": cfl,
+            "cflMaxTimeStepSize": max_dt,
             "boundaryHandlingMethod": 2 if boundary == "volume-map" else 0,
             "enableZSort": True,
             "enablePartioExport": False,
@@ -219,30 +236,18 @@ def their_scene(spacing: float, folder: Path, gamma: float, boundary: str = "par
             "enableStateExport": False,
             "DFSPH": {
                 "minIterations": 2,
-                "maxIterations": 100,
-                "maxError": DENSITY_TOL * 100,  # percent
-                "maxIterationsV": 100,
-                "maxErrorV": DIVERGENCE_TOL * 100,  # percent
+                "maxIterations": max_iterations,
+                "maxError": density_tol * 100,  # percent
+                "maxIterationsV": max_iterations,
+                "maxErrorV": divergence_tol * 100,  # percent
                 "enableDivergenceSolver": True,
             },
         },
-        "Materials": [
-            {
-                "id": "Fluid",
-                "density0": RHO0,
-                "viscosityMethod": 1,
-                "Standard viscosity": {"viscosity": NU, "viscosityBoundary": NU},
-                "surfaceTensionMethod": 2,
-                "Akinci et al. 2013": {
-                    "surfaceTension": gamma,
-                    "surfaceTensionBoundary": 10 * gamma,
-                },
-            }
-        ],
+        "Materials": [material],
         "RigidBodies": [
             {
-                "geometryFile": str(box),
-                "translation": centre,
+                "geometryFile": str(unit_box()),
+                "translation": ((lo + hi) / 2).tolist(),
                 "rotationAxis": [1, 0, 0],
                 "rotationAngle": 0,
                 "scale": size,
@@ -250,11 +255,27 @@ def their_scene(spacing: float, folder: Path, gamma: float, boundary: str = "par
                 "isWall": True,
                 "mapInvert": True,
                 "mapThickness": 0.0,
-                "mapResolution": [max(8, round(s / (4 * r))) for s in size],
+                "mapResolution": [max(8, round(s / map_cell)) for s in size],
             }
         ],
-        "FluidBlocks": [{"denseMode": 0, "start": start, "end": end, "id": "Fluid"}],
+        "FluidBlocks": [{"denseMode": 0, "start": list(start), "end": list(end), "id": "Fluid"}],
     }
+
+
+def their_scene(spacing: float, folder: Path, gamma: float, boundary: str = "particles") -> Path:
+    """SPlisHSPlasH's JSON scene of the same dam break, written into folder, with walls of
+    boundary particles (Akinci 2012, as ours; the mesh on our walls' sample plane) or
+    volume maps (Bender 2019; the mesh WALL_MARGIN_RADII radii outside our tank)."""
+    r = spacing / 2.0
+    margin = WALL_MARGIN_RADII * r if boundary == "volume-map" else AKINCI_OFFSET * spacing
+    # A block [a, b] along an axis gets round((b - a) / (2 r)) - 1 particles, the first at
+    # a + 2 r (SPlisHSPlasH's regular sampling): start half a spacing outside ours.
+    scene = splishsplash_scene(
+        radius=r, gravity=(0, -9.81, 0), max_dt=MAX_DT, cfl=CFL, density_tol=DENSITY_TOL,
+        divergence_tol=DIVERGENCE_TOL, max_iterations=100, rho0=RHO0, nu=NU, gamma=gamma,
+        lo=[-margin] * 3, hi=[t + margin for t in TANK], start=[-0.5 * spacing] * 3,
+        end=[c + 0.5 * spacing for c in COLUMN], boundary=boundary, map_cell=4 * r,
+    )  # fmt: skip
     path = folder / "dambreak.json"
     path.write_text(json.dumps(scene, indent=1))
     return path
@@ -377,26 +398,23 @@ def worker(code: str, spacing: float, duration: float, gamma: float, boundary: s
 def spawn(
     code: str, spacing: float, duration: float, gamma: float, threads: int, boundary: str
 ) -> dict:
+    return run_worker(
+        code, __file__,
+        ["--worker", code, "--spacing", repr(spacing), "--duration", repr(duration), "--gamma",
+         repr(gamma), "--their-boundary", boundary, "--max-step", repr(MAX_DT)],
+        threads,
+    )  # fmt: skip
+
+
+def run_worker(code: str, script: str, arguments: list[str], threads: int) -> dict:
+    """Runs script with the arguments in a subprocess with the given threads (and, for
+    SPlisHSPlasH, the LD_PRELOAD it needs) and returns the dict of its last RESULT line."""
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), OMP_NUM_THREADS=str(threads))
     if code == "theirs":
         env["LD_PRELOAD"] = (PRELOAD + " " + env.get("LD_PRELOAD", "")).strip()
-    cmd = [
-        sys.executable,
-        __file__,
-        "--worker",
-        code,
-        "--spacing",
-        repr(spacing),
-        "--duration",
-        repr(duration),
-        "--gamma",
-        repr(gamma),
-        "--their-boundary",
-        boundary,
-        "--max-step",
-        repr(MAX_DT),
-    ]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, script, *arguments], env=env, capture_output=True, text=True
+    )
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
     if proc.returncode != 0 or not lines:
         sys.stderr.write(proc.stdout[-3000:] + proc.stderr[-3000:])

@@ -36,9 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -51,7 +49,9 @@ from compare_splishsplash import (  # a sibling script, not a package
     AKINCI_OFFSET,
     PRELOAD,
     WALL_MARGIN_RADII,
+    run_worker,
     splishsplash_available,
+    splishsplash_scene,
 )
 
 
@@ -164,79 +164,24 @@ def fluid_block(x: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
 
 def their_scene(scene, folder: Path, boundary: str) -> Path:
     """SPlisHSPlasH's JSON of the scene's tank and block (see the module docstring)."""
-    import pysplishsplash
-
     from coffeesim.sim.simulation import Simulation
 
     sim = Simulation(scene)  # our lattice and spacing, to match particle for particle
     s = sim.spacing
-    x = sim.state["x"]
     r = s / 2.0
-    data = Path(pysplishsplash.__file__).parent.parent.parent.parent / "bin" / "data"
-    candidates = (data / "models" / "UnitBox.obj", Path(sys.prefix) / "bin/data/models/UnitBox.obj")
-    box = next((p for p in candidates if p.exists()), None)
-    if box is None:
-        sys.exit("SPlisHSPlasH's models/UnitBox.obj was not found next to the installation")
     margin = WALL_MARGIN_RADII * r if boundary == "volume-map" else AKINCI_OFFSET * s
     lo = np.asarray(scene.tank.min, dtype=np.float64) - margin
     hi = np.asarray(scene.tank.max, dtype=np.float64) + margin
     hi[1] = scene.tank.min[1] + 2.0 * (scene.tank.max[1] - scene.tank.min[1])
-    size = hi - lo
-    sim_cfg = scene.simulation
-    liquid = sim.liquid
-    nu = liquid.viscosity / liquid.density
-    start, end = fluid_block(x, s)
-    data = {
-        "Configuration": {
-            "particleRadius": r,
-            "simulationMethod": 4,
-            "gravitation": list(sim_cfg.gravity),
-            "timeStepSize": sim_cfg.max_time_step,
-            "cflMethod": 1,
-            "cflFactor": sim_cfg.cfl,
-            "cflMaxTimeStepSize": sim_cfg.max_time_step,
-            "boundaryHandlingMethod": 2 if boundary == "volume-map" else 0,
-            "enableZSort": True,
-            "enablePartioExport": False,
-            "enableVTKExport": False,
-            "enableRigidBodyExport": False,
-            "enableStateExport": False,
-            "DFSPH": {
-                "minIterations": 2,
-                "maxIterations": sim_cfg.max_iterations,
-                "maxError": sim_cfg.density_tolerance * 100,  # percent
-                "maxIterationsV": sim_cfg.max_iterations,
-                "maxErrorV": sim_cfg.divergence_tolerance * 100,
-                "enableDivergenceSolver": True,
-            },
-        },
-        "Materials": [
-            {
-                "id": "Fluid",
-                "density0": liquid.density,
-                "viscosityMethod": 1,
-                "Standard viscosity": {"viscosity": nu, "viscosityBoundary": nu},
-                "surfaceTensionMethod": 0,
-            }
-        ],
-        "RigidBodies": [
-            {
-                "geometryFile": str(box),
-                "translation": ((lo + hi) / 2).tolist(),
-                "rotationAxis": [1, 0, 0],
-                "rotationAngle": 0,
-                "scale": size.tolist(),
-                "isDynamic": False,
-                "isWall": True,
-                "mapInvert": True,
-                "mapThickness": 0.0,
-                "mapResolution": [max(8, round(q / (2 * r))) for q in size],
-            }
-        ],
-        "FluidBlocks": [
-            {"denseMode": 0, "start": start.tolist(), "end": end.tolist(), "id": "Fluid"}
-        ],
-    }
+    start, end = fluid_block(sim.state["x"], s)
+    cfg = scene.simulation
+    data = splishsplash_scene(
+        radius=r, gravity=cfg.gravity, max_dt=cfg.max_time_step, cfl=cfg.cfl,
+        density_tol=cfg.density_tolerance, divergence_tol=cfg.divergence_tolerance,
+        max_iterations=cfg.max_iterations, rho0=sim.liquid.density,
+        nu=sim.liquid.viscosity / sim.liquid.density, gamma=None, lo=lo, hi=hi,
+        start=start.tolist(), end=end.tolist(), boundary=boundary, map_cell=s,
+    )  # fmt: skip
     out = folder / "tank.json"
     out.write_text(json.dumps(data, indent=1))
     return out
@@ -292,20 +237,13 @@ def run_theirs(path: str, duration: float, interval: float, boundary: str,
 
 
 def spawn(code: str, args) -> dict:
-    env = dict(os.environ, NUMBA_NUM_THREADS=str(args.threads), OMP_NUM_THREADS=str(args.threads))
-    if code == "theirs":
-        env["LD_PRELOAD"] = (PRELOAD + " " + env.get("LD_PRELOAD", "")).strip()
-    cmd = [
-        sys.executable, __file__, args.scene, "--worker", code, "--duration",
-        repr(args.duration), "--interval", repr(args.interval), "--their-boundary",
-        args.their_boundary, "--max-step", repr(args.max_step),
-    ]  # fmt: skip
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
-    if proc.returncode != 0 or not lines:
-        sys.stderr.write(proc.stdout[-3000:] + proc.stderr[-3000:])
-        sys.exit(f"the {code} run failed (exit status {proc.returncode})")
-    return json.loads(lines[-1][len("RESULT ") :])
+    return run_worker(
+        code, __file__,
+        [args.scene, "--worker", code, "--duration", repr(args.duration), "--interval",
+         repr(args.interval), "--their-boundary", args.their_boundary, "--max-step",
+         repr(args.max_step)],
+        args.threads,
+    )  # fmt: skip
 
 
 def print_table(results: dict[str, dict]) -> None:
