@@ -138,18 +138,20 @@ def run_ours(path: str, duration: float, interval: float, max_step: float) -> di
     scene = load(path, duration, max_step)
     sim = Simulation(scene)
     st = sim.state
-    y0 = np.empty(len(st))
-    y0[st["id"]] = st["x"][:, 1]
+
+    def heights():  # by particle id: our Z-ordering moves the rows
+        y = np.empty(len(st))
+        y[st["id"]] = st["x"][:, 1]
+        return y
+
     tank = scene.tank
-    rec = Record(y0, tank.min, tank.max, sim.spacing, interval)
+    rec = Record(heights(), tank.min, tank.max, sim.spacing, interval)
     wall = 0.0
     while sim.time < duration - 1e-12:
         t = time.perf_counter()
         info = sim.step(min(rec.next, duration) - sim.time)
         wall += time.perf_counter() - t
-        y = np.empty(len(st))
-        y[st["id"]] = st["x"][:, 1]
-        rec.step(sim.time, y, st["v"], info.pressure_iterations)
+        rec.step(sim.time, heights(), st["v"], info.pressure_iterations)
     return rec.result(st["x"], sim.steps, wall)
 
 
