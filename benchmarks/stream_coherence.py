@@ -24,7 +24,8 @@ import numpy as np
 from coffeesim.sph.boundary_akinci2012 import BoundaryParticles
 from coffeesim.sph.dfsph import DFSPH
 from coffeesim.sph.neighbours import NeighbourGrid
-from coffeesim.sph.solver import FluidParameters, SafetyNet
+from coffeesim.sph.safety_net import SafetyNet
+from coffeesim.sph.solver import FluidParameters
 from coffeesim.sph.state import ParticleState
 from coffeesim.sph.wcsph import WCSPH
 

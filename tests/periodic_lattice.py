@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coffeesim.sph import kernels
+from coffeesim.sph import diffusion_cleary1999_kernels, kernels
 from coffeesim.sph.boundary_akinci2012 import lattice_density_sum
 from coffeesim.sph.neighbours import NeighbourGrid
 
@@ -47,10 +47,10 @@ class PeriodicSlab:
         u[self.n :] = u[self.source[self.n :]]
 
     def exchange(self, cond: np.ndarray, u: np.ndarray):
-        """(rate, diagonal) of kernels.diffusion_exchange over the lattice."""
+        """(rate, diagonal) of diffusion_cleary1999_kernels.diffusion_exchange over the lattice."""
         rate = np.empty_like(u)
         diagonal = np.empty(len(self.x))
-        kernels.diffusion_exchange(
+        diffusion_cleary1999_kernels.diffusion_exchange(
             self.x, self.m, self.rho, cond, self.off, self.idx, self.g, H, u, rate, diagonal
         )
         return rate, diagonal

@@ -13,7 +13,7 @@ from coffeesim.scene import SceneError, loads_scene
 from coffeesim.scene.model import LiquidSettings
 from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
-from coffeesim.sph.heat_cleary1999 import viscosity_at, water_density, water_viscosity
+from coffeesim.sph.liquid_properties import viscosity_at, water_density, water_viscosity
 from periodic_lattice import SPACING, PeriodicSlab
 
 erf = np.vectorize(math.erf)

@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 from coffeesim.geometry.sampling import collider_samples, surface_samples
 from coffeesim.geometry.sdf import SignedDistanceGrid
 from coffeesim.geometry.walls import tank_wall
-from coffeesim.sph.solver import SafetyNet
+from coffeesim.sph.safety_net import SafetyNet, sdf_push_out
 
 S = 0.0015  # particle spacing [m]
 CELL = S / 2
@@ -247,7 +247,7 @@ def throw(grid, x, rng, steps, max_step, restitution=0.0):
         x_old = x.copy()
         x += v
         hits = np.zeros(len(x), dtype=np.int64)
-        grid.push_out(x_old, x, v, MARGIN, restitution, hits)
+        sdf_push_out(grid, x_old, x, v, MARGIN, restitution, hits)
         yield x, v, hits
 
 
@@ -352,6 +352,7 @@ import numpy as np
 import trimesh
 from coffeesim.geometry.sampling import collider_samples
 from coffeesim.geometry.sdf import SignedDistanceGrid
+from coffeesim.sph.safety_net import sdf_push_out
 
 m = trimesh.creation.box(extents=(0.01, 0.008, 0.006))
 g = SignedDistanceGrid.from_mesh(m.vertices, m.faces, 0.001, 0.003, True)
@@ -365,7 +366,7 @@ for _ in range(5):
     old = p.copy()
     p += v
     hits = np.zeros(len(p), dtype=np.int64)
-    g.push_out(old, p, v, 0.0002, 0.3, hits)
+    sdf_push_out(g, old, p, v, 0.0002, 0.3, hits)
 json.dump({"g": g.values.tolist(), "s": s.values.tolist(), "x": x.tolist(), "p": p.tolist(),
            "hits": int(hits.sum())}, sys.stdout)
 """

@@ -16,11 +16,12 @@ import math
 import numpy as np
 import pytest
 
-from coffeesim.sph import kernels
+from coffeesim.sph import surface_tension_akinci2013_kernels
 from coffeesim.sph.boundary_akinci2012 import BoundaryParticles, wall_offset
 from coffeesim.sph.classic import Classic
 from coffeesim.sph.dfsph import DFSPH
-from coffeesim.sph.solver import FluidParameters, SafetyNet
+from coffeesim.sph.safety_net import SafetyNet
+from coffeesim.sph.solver import FluidParameters
 from coffeesim.sph.state import ParticleState
 from coffeesim.sph.surface_tension_akinci2013 import (
     ADHESION_RATIO,
@@ -36,11 +37,11 @@ H = 0.002
 
 
 def C(r, h=H):
-    return kernels.akinci_cohesion_w(r, h)
+    return surface_tension_akinci2013_kernels.akinci_cohesion_w(r, h)
 
 
 def A(r, h=H):
-    return kernels.akinci_adhesion_w(r, h)
+    return surface_tension_akinci2013_kernels.akinci_adhesion_w(r, h)
 
 
 def test_cohesion_spline_as_printed():

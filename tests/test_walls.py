@@ -11,7 +11,7 @@ from coffeesim.scene import loads_scene
 from coffeesim.scene.io import default_scene
 from coffeesim.sim.simulation import BlowUpError, Simulation
 from coffeesim.sph.boundary_akinci2012 import wall_offset
-from coffeesim.sph.solver import SafetyNet
+from coffeesim.sph.safety_net import SafetyNet
 
 S = 0.01
 

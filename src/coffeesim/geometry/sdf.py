@@ -229,12 +229,3 @@ class SignedDistanceGrid:
     def inside(self, points) -> np.ndarray:
         """Whether each point lies inside the solid (distance < 0), bool (n,)."""
         return self.distance(points) < 0.0
-
-    def push_out(self, x_old, x, v, margin: float, restitution: float, hits) -> None:
-        """The safety net (kernels.sdf_safety_net): keep the centres x (n, 3) [m] at least
-        margin [m] outside the solid, on the side of x_old, changing x and v in place;
-        hits (n,) int64 += 1 per corrected particle."""
-        kernels.sdf_safety_net(
-            x_old, x, v, self.values, self.origin, self.cell, self.band, float(margin),
-            float(restitution), hits,
-        )  # fmt: skip

@@ -262,7 +262,7 @@ class LiquidSettings(_Model):
     temperature: LiquidTemperature | None = Field(
         None,
         description="Temperature of the liquid at t = 0 and of pours of it, in °C (0 to 100); "
-        "the preset's values are shifted to it by the laws in coffeesim.sph.heat_cleary1999. "
+        "the preset's values are shifted to it by the laws in coffeesim.sph.liquid_properties. "
         "Unset: the preset's temperature, and no heat transfer unless [physics] heat = true.",
     )
     thermal_conductivity: Annotated[Number, Field(gt=0.0, le=10.0)] | None = Field(

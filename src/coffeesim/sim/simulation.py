@@ -39,7 +39,8 @@ from ..sph.energy_budget import EnergyBudget, mechanical_energy
 from ..sph.heat_cleary1999 import CupHeat, HeatConduction, cup_heat_capacity
 from ..sph.mixing_cleary1999 import LiquidMix, Mixing
 from ..sph.neighbours import zorder_permutation
-from ..sph.solver import FluidParameters, SafetyNet, Solver, StepInfo
+from ..sph.safety_net import SafetyNet
+from ..sph.solver import FluidParameters, Solver, StepInfo
 from ..sph.state import ParticleState
 from ..sph.wcsph import WCSPH
 from .cache import FrameWriter, OutputError, open_cache

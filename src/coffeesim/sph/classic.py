@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernels
+from . import classic_kernels
 from .solver import Solver, StepInfo
 from .state import ParticleState
 
@@ -38,7 +38,7 @@ class Classic(Solver):
         nb = self.neighbours(state)
         rho = self.compute_density(state)
         pressure = state.ensure("pressure")
-        kernels.linear_state_pressure(rho, p.rest_density, self.stiffness, pressure)
+        classic_kernels.linear_state_pressure(rho, p.rest_density, self.stiffness, pressure)
 
         x, v, m = state["x"], state["v"], state["mass"]
         acc = np.empty_like(v)
@@ -51,7 +51,7 @@ class Classic(Solver):
         mu = p.effective_kinematic_viscosity * p.rest_density
 
         def forces(pressure, psi, mu, mu_wall, out):
-            kernels.classic_forces(
+            classic_kernels.classic_forces(
                 x, v, m, rho, pressure, nb.ff_off, nb.ff_idx, bnd.positions, psi, bnd.friction,
                 nb.fb_off, nb.fb_idx, p.h, mu, mu_wall, self.wall_friction_factors(), out,
             )  # fmt: skip

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernels
+from . import dfsph_kernels, kernels
 from .initial_pressure import initial_pressure
 from .solver import Solver, StepInfo
 from .state import ParticleState
@@ -62,7 +62,7 @@ class DFSPH(Solver):
         self.compute_density(state)
         alpha = np.empty(len(state))
         wall = self.wall_weights(state)
-        kernels.dfsph_factor(*self.pair_arguments(state, wall), self.params.h, alpha)
+        dfsph_kernels.dfsph_factor(*self.pair_arguments(state, wall), self.params.h, alpha)
 
         # Step 2 uses the previous dt: the velocities it corrects came from that step.
         dt_prev = self.last_dt
@@ -124,12 +124,12 @@ class DFSPH(Solver):
 
         def residual(kappa_out):
             if divergence:
-                kernels.dfsph_divergence_iteration(
+                dfsph_kernels.dfsph_divergence_iteration(
                     vt, rho, alpha, *pairs, dt, self.nb.fb_off, MIN_DIVERGENCE_NEIGHBOURS,
                     kappa_out, pn, err,
                 )  # fmt: skip
             else:
-                kernels.dfsph_density_iteration(
+                dfsph_kernels.dfsph_density_iteration(
                     vt, rho, alpha, *pairs, dt, rest, kappa_out, pn, err
                 )
 

@@ -1,6 +1,6 @@
 """Heat: SPH heat conduction of Cleary & Monaghan (1999), "Conduction modelling using smoothed
 particle hydrodynamics", J. Comput. Phys. 148, 227-264, with Newton cooling to the walls and
-the air, and the temperature laws of the liquids' density and viscosity.
+the air.
 
 Temperatures are in °C (the scene's unit), differences in K. Per particle i (mass m_i, specific
 heat capacity c_i, conductivity k_i):
@@ -12,8 +12,9 @@ w_ij = -4 V_i V_j k_i k_j/(k_i + k_j) x_ij.dW_ij/(r^2 + 0.01 h^2), V = m/rho: sy
 and j, so conduction conserves sum_i m_i c_i T_i to round-off, and the harmonic mean of k keeps
 the flux right across a jump of conductivity (milk against espresso). The loss terms use the
 scene's heat-transfer coefficients h_w (liquid to wall) and h_a (free surface to air)
-[W/(m^2 K)] and contact areas estimated per particle (``kernels.wall_air_contact``). The
-table, tank and machine are heat baths at the air's temperature; the cup is one body of heat
+[W/(m^2 K)] and contact areas estimated per particle
+(``heat_cleary1999_kernels.wall_air_contact``). The table, tank and machine are heat baths at the
+air's temperature; the cup is one body of heat
 capacity C_cup at one temperature T_cup (lumped capacitance: its wall is a few millimetres of
 ceramic or glass, Biot number h L/k below 1), warmed by the liquid and cooled by the air on
 its outside (half its mesh's area):
@@ -21,21 +22,14 @@ its outside (half its mesh's area):
     C_cup dT_cup/dt = sum_i h_w A_w,i f_i (T_i - T_cup) - h_a A_out (T_cup - T_air)
 
 where f_i is the cup's share of particle i's wall contact. C_cup defaults to the model's
-volume times its material's density and specific heat (WALL_MATERIALS). Evaporation is not
+volume times its material's density and specific heat (
+WALL_MATERIALS). Evaporation is not
 modelled. Explicit Euler, sub-stepped so that dt sum_j w_ij / (m_i c_i) <= 1/2 (no
 overshoot; at the conductivity of water and millimetre spacings the solver's step is far
 below that anyway: h^2/alpha = 110 s at h = 4 mm).
 
-Temperature laws (each liquid's preset values hold at its preset temperature T_ref):
-- density follows water's thermal expansion, rho(T) = rho_ref rho_w(T)/rho_w(T_ref), with
-  rho_w of Tanaka et al. (2001), Metrologia 38, 301 (0-40 °C; within 0.02 % of IAPWS-95 up to
-  90 °C). For milk this is an estimate (its fat expands a little more than water);
-- viscosity follows an Arrhenius law mu ∝ exp(E/(R T)) where the preset gives E/R (milk,
-  skimmed milk, cream: 2721.5 K, the fit of Bakshi & Smith 1984, J. Dairy Sci. 67, 1157,
-  measured 0-80 °C), else water's ratio mu_w(T)/mu_w(T_ref) with the Vogel equation
-  mu_w = 2.414e-5 Pa s 10^(247.8 K/(T - 140 K)) (within 2 % of IAPWS 2008 over 0-100 °C);
-- conductivity and heat capacity are taken constant (water's change by 8 % and 1 % over
-  20-90 °C).
+The liquids' density and viscosity follow their temperature by the laws of
+liquid_properties.py.
 """
 
 from __future__ import annotations
@@ -47,8 +41,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import kernels
+from . import diffusion_cleary1999_kernels, heat_cleary1999_kernels
 from .boundary_akinci2012 import lattice_density_sum
+from .diffusion_cleary1999 import explicit_substeps, gradient_factors
 from .smoothing import cubic_dw
 from .surface_tension_akinci2013 import rest_wall_density
 
@@ -56,14 +51,6 @@ if TYPE_CHECKING:
     from .mixing_cleary1999 import LiquidMix
     from .solver import Solver
     from .state import ParticleState
-
-KELVIN = 273.15
-"""0 °C in K."""
-
-MAX_EULER_FRACTION = 0.5
-"""Largest dt sum_j w_ij / (m_i c_i) of one explicit sub-step (1 is the limit of monotone
-Euler; a half leaves room for the neighbourhood to change within the step)."""
-
 
 WALL_MATERIALS: dict[str, tuple[float, float]] = {
     "ceramic": (2400.0, 1050.0),  # porcelain (material-properties.org, porcelain)
@@ -96,33 +83,6 @@ class CupHeat:
     temperature: float
 
 
-def water_density(t_celsius):
-    """Density of air-free water at 101.325 kPa [kg/m^3], Tanaka et al. (2001) eq. 1."""
-    t = np.asarray(t_celsius, dtype=np.float64)
-    a1, a2, a3, a4, a5 = -3.983035, 301.797, 522528.9, 69.34881, 999.974950
-    return a5 * (1.0 - (t + a1) ** 2 * (t + a2) / (a3 * (t + a4)))
-
-
-def water_viscosity(t_celsius):
-    """Dynamic viscosity of water [Pa s], Vogel equation 2.414e-5 10^(247.8/(T - 140)), T in K."""
-    t = np.asarray(t_celsius, dtype=np.float64) + KELVIN
-    return 2.414e-5 * 10.0 ** (247.8 / (t - 140.0))
-
-
-def density_at(density_ref: float, t_ref: float, t_celsius):
-    """A liquid's rest density [kg/m^3] at t_celsius, from its value at t_ref (water-like)."""
-    return density_ref * water_density(t_celsius) / water_density(t_ref)
-
-
-def viscosity_at(viscosity_ref: float, t_ref: float, activation: float | None, t_celsius):
-    """A liquid's dynamic viscosity [Pa s] at t_celsius from its value at t_ref: Arrhenius with
-    E/R = activation [K] when given, else water's ratio."""
-    t = np.asarray(t_celsius, dtype=np.float64)
-    if activation is not None:
-        return viscosity_ref * np.exp(activation * (1.0 / (t + KELVIN) - 1.0 / (t_ref + KELVIN)))
-    return viscosity_ref * water_viscosity(t) / water_viscosity(t_ref)
-
-
 def free_surface_gradient_sum(spacing: float, h: float) -> float:
     """sum_i V_i |sum_j V_j dW_ij| per unit area [-] through the flat free surface of a cubic
     lattice at the spacing (cubic spline): the factor that makes the colour-gradient estimate
@@ -148,29 +108,6 @@ def _unit_free_surface_sum(h: float) -> float:
                     normal += volume * cubic_dw(float(r), h) * dy / r
         total += volume * abs(normal)
     return total
-
-
-def gradient_factors(solver: Solver, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The cubic spline's g = W'(r)/r [1/m^5] (float32) of each pair of the solver's current
-    neighbour lists of positions x [m] (fluid, wall; the pair gradient is g x_ij, see
-    kernels.py): the solver's own where it keeps them (DFSPH, WCSPH), else computed here (the
-    classic solver's poly6 has none)."""
-    nb = solver.nb
-    if nb.with_gradients:
-        return nb.ff_g, nb.fb_g
-    ff = np.empty(len(nb.ff_idx), dtype=np.float32)
-    kernels.cubic_gradient_factors(x, nb.ff_off, nb.ff_idx, x, nb.h, ff)
-    fb = np.empty(len(nb.fb_idx), dtype=np.float32)
-    kernels.cubic_gradient_factors(x, nb.fb_off, nb.fb_idx, solver.boundary.positions, nb.h, fb)
-    return ff, fb
-
-
-def explicit_substeps(dt: float, diagonal: np.ndarray, capacity: np.ndarray) -> int:
-    """Sub-steps of explicit Euler keeping dt_sub diagonal_i / capacity_i <= MAX_EULER_FRACTION."""
-    if len(diagonal) == 0:
-        return 1
-    worst = float(np.max(diagonal / capacity))
-    return max(1, math.ceil(dt * worst / MAX_EULER_FRACTION))
 
 
 class HeatConduction:
@@ -214,7 +151,7 @@ class HeatConduction:
         n = len(state)
         area_wall, cup_share, area_air = np.empty(n), np.empty(n), np.empty(n)
         bnd = solver.boundary
-        kernels.wall_air_contact(
+        heat_cleary1999_kernels.wall_air_contact(
             state["x"], state["mass"], state["density"], nb.ff_off, nb.ff_idx, ff_g,
             bnd.positions, bnd.volumes, self.cup_walls, nb.fb_off, nb.fb_idx, fb_g,
             self.h, self.spacing, self.wall_rest, area_wall, cup_share, area_air,
@@ -241,7 +178,7 @@ class HeatConduction:
         diagonal = np.empty(len(state))
         x, m, rho = state["x"], state["mass"], state["density"]
         args = (x, m, rho, k, nb.ff_off, nb.ff_idx, ff_g, self.h)
-        kernels.diffusion_exchange(*args, u, rate, diagonal)
+        diffusion_cleary1999_kernels.diffusion_exchange(*args, u, rate, diagonal)
         steps = explicit_substeps(dt, diagonal + ga + gw, capacity)
         if cup is not None:
             g_total = np.array([float(g_cup.sum()) + g_out])
@@ -249,7 +186,7 @@ class HeatConduction:
         sub = dt / steps
         for s in range(steps):
             if s:
-                kernels.diffusion_exchange(*args, u, rate, diagonal)
+                diffusion_cleary1999_kernels.diffusion_exchange(*args, u, rate, diagonal)
             t_cup = air if cup is None else cup.temperature
             t_wall = air + cup_share * (t_cup - air)  # the cup's and the other walls' mean
             loss = ga * (air - t) + gw * (t_wall - t)  # W, into the liquid

@@ -5,7 +5,8 @@ J. Comput. Phys. 148, 227-264 (the pair form of Brookshaw 1985, Proc. Astron. So
 
 ``fractions`` (n, L) are mass fractions c_il of the L liquids of the scene (the [liquid]
 first, then each new [[pour]] liquid), summing to 1. Fick's law with one diffusivity D for
-every liquid, with the conductance of ``kernels.diffusion_exchange`` for "conductivity" rho D:
+every liquid, with the conductance of ``diffusion_cleary1999_kernels.diffusion_exchange``
+for "conductivity" rho D:
 
     m_i dc_il/dt = sum_j w_ij (c_jl - c_il),
     w_ij = -4 V_i V_j (rho_i D)(rho_j D)/(rho_i D + rho_j D) x_ij.dW_ij/(r^2 + 0.01 h^2).
@@ -24,7 +25,7 @@ the stirring the particles do not resolve (u' l ≈ 0.05 m/s × 2 mm = 1e-4 m^2/
 vigorous pour) to see the mix a real pour makes at scales below a particle.
 
 Mixing rules (per particle, from its mass fractions c and the liquids' values at its
-temperature, see heat_cleary1999):
+temperature, see liquid_properties.py):
 - rest density of an ideal mixture (volumes add): 1/rho = sum_l c_l/rho_l; volume fractions
   phi_l = rho c_l/rho_l;
 - viscosity by Arrhenius' (1887, Z. Phys. Chem. 1, 285) logarithmic rule,
@@ -46,8 +47,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..colors import km_mix
-from . import kernels
-from .heat_cleary1999 import density_at, explicit_substeps, gradient_factors, viscosity_at
+from . import diffusion_cleary1999_kernels
+from .diffusion_cleary1999 import explicit_substeps, gradient_factors
+from .liquid_properties import density_at, viscosity_at
 
 if TYPE_CHECKING:
     from ..scene.model import Liquid
@@ -193,10 +195,10 @@ class Mixing:
         rate = np.empty_like(c)
         diagonal = np.empty(len(state))
         args = (x, m, rho, cond, nb.ff_off, nb.ff_idx, ff_g, self.h)
-        kernels.diffusion_exchange(*args, c, rate, diagonal)
+        diffusion_cleary1999_kernels.diffusion_exchange(*args, c, rate, diagonal)
         steps = explicit_substeps(dt, diagonal, m)
         sub = dt / steps
         for s in range(steps):
             if s:
-                kernels.diffusion_exchange(*args, c, rate, diagonal)
+                diffusion_cleary1999_kernels.diffusion_exchange(*args, c, rate, diagonal)
             c += (sub / m)[:, None] * rate

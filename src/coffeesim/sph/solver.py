@@ -1,5 +1,5 @@
 """What the three SPH solvers share: parameters, neighbourhoods, non-pressure forces, the time
-step and integration with the wall safety net.
+step and integration with the wall safety net (safety_net.py).
 
 A solver advances a ``ParticleState`` by one step with ``step(state, dt_max)`` and returns a
 ``StepInfo``. The order of work in a step is the solver's own (see ``dfsph.py``,
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -26,12 +26,7 @@ if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from .energy_budget import EnergyBudget
-    from .heat_cleary1999 import HeatConduction
-    from .mixing_cleary1999 import Mixing
-
-    Transport = Mixing | HeatConduction
-
-    from ..geometry.sdf import SignedDistanceGrid
+    from .safety_net import SafetyNet
 
 SURFACE_THRESHOLD = 0.3229
 """Colour-field gradient |n| above which a particle is at the surface, times h [-].
@@ -50,6 +45,13 @@ WALL_WETTING = 0.5
 """Weight of wall particles in the colour field of the surface tension. 0 makes every wall a
 surface (liquid is pulled off it), 1 makes walls liquid (lone drops hang on them); a half
 is a neutral wall, like a 90 degree contact angle. Adhesion proper comes with Akinci 2013."""
+
+
+class Transport(Protocol):
+    """A per-particle field advanced once per step after the velocities (mixing, heat and the
+    properties that follow them: mixing_cleary1999.py, heat_cleary1999.py)."""
+
+    def advance(self, state: ParticleState, solver: Solver, dt: float) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -164,55 +166,6 @@ class Neighbourhood:
                 self.fb_g, self.wall_grad,
             )  # fmt: skip
         self.valid = True
-
-
-class SafetyNet:
-    """Keeps particle centres out of the wall solids, at least ``margin`` [m] away: the boxes
-    (grown by margin) first, then the signed-distance grids of mesh walls (cups, machines),
-    each with its restitution (see geometry.kernels.sdf_safety_net)."""
-
-    def __init__(
-        self, lo: np.ndarray, hi: np.ndarray, restitution: np.ndarray, margin: float,
-        sdfs: Sequence[tuple[SignedDistanceGrid, float]] = (),
-    ):  # fmt: skip
-        self.solid_lo = np.asarray(lo, dtype=np.float64).reshape(-1, 3)
-        self.solid_hi = np.asarray(hi, dtype=np.float64).reshape(-1, 3)
-        self.lo = np.ascontiguousarray(self.solid_lo - margin)
-        self.hi = np.ascontiguousarray(self.solid_hi + margin)
-        self.restitution = np.ascontiguousarray(restitution, dtype=np.float64)
-        self.margin = float(margin)
-        self.sdfs = [(grid, float(r)) for grid, r in sdfs]
-
-    def apply(self, x_old: np.ndarray, x: np.ndarray, v: np.ndarray) -> int:
-        if len(x) == 0:
-            return 0
-        total = 0
-        if len(self.lo):
-            hits = np.zeros(len(x), dtype=np.int64)
-            kernels.box_safety_net(x_old, x, v, self.lo, self.hi, self.restitution, hits)
-            total += int(hits.sum())
-        for grid, restitution in self.sdfs:
-            hits = np.zeros(len(x), dtype=np.int64)
-            grid.push_out(x_old, x, v, self.margin, restitution, hits)
-            total += int(hits.sum())
-        if self.sdfs and len(self.lo):
-            # Where a mesh meets a box (a cup on the table) its push can lead back into the
-            # box's margin: a second box pass settles that wedge.
-            hits = np.zeros(len(x), dtype=np.int64)
-            kernels.box_safety_net(x_old, x, v, self.lo, self.hi, self.restitution, hits)
-            total += int(hits.sum())
-        return total
-
-    def inside_count(self, x: np.ndarray) -> int:
-        """How many particle centres x (n, 3) [m] lie inside a wall solid (a box, not grown by
-        the margin, or a signed-distance grid's solid)."""
-        x = np.asarray(x, dtype=np.float64).reshape(-1, 3)
-        inside = np.zeros(len(x), dtype=bool)
-        for lo, hi in zip(self.solid_lo, self.solid_hi, strict=True):
-            inside |= np.all((x > lo) & (x < hi), axis=1)
-        for grid, _ in self.sdfs:
-            inside |= grid.inside(x)
-        return int(np.count_nonzero(inside))
 
 
 class Solver:

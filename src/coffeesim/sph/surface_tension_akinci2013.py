@@ -6,14 +6,16 @@ SPlisHSPlasH's SurfaceTension_Akinci2013.
 Per pair of liquid particles, scaled by K_ij = 2 rho0 / (rho_i + rho_j) (stronger where the
 neighbourhood is deficient, i.e. at the surface):
 
-- cohesion F = -gamma m_i m_j C(r) x_ij / r with the spline C (``kernels.akinci_cohesion_w``:
-  repulsive below 0.276 h, strongest attraction at h/2, zero at h);
+- cohesion F = -gamma m_i m_j C(r) x_ij / r with the spline C
+  (``surface_tension_akinci2013_kernels.akinci_cohesion_w``: repulsive below 0.276 h,
+  strongest attraction at h/2, zero at h);
 - curvature F = -gamma m_i (n_i - n_j), normals n_i = h sum_j (m_j/rho_j) grad W_ij (cubic
   spline, a first pass over the particles);
 
 and per liquid-wall pair (Akinci 2012 boundary particles, psi_b = rho0 V_b) adhesion
-F = -beta m_i psi_b A(r) x_ib / r with A (``kernels.akinci_adhesion_w``, non-zero for
-h/2 < r < h only). ``AkinciSurfaceTension.add_acceleration`` adds F / m_i to the
+F = -beta m_i psi_b A(r) x_ib / r with A
+(``surface_tension_akinci2013_kernels.akinci_adhesion_w``, non-zero for h/2 < r < h only).
+``AkinciSurfaceTension.add_acceleration`` adds F / m_i to the
 accelerations: two gathering numba loops (normals, then forces), deterministic.
 
 Units. Read in SI, the paper's curvature acceleration -gamma (n_i - n_j) has the units of
@@ -94,7 +96,7 @@ from functools import cache
 
 import numpy as np
 
-from . import kernels
+from . import kernels, surface_tension_akinci2013_kernels
 from .boundary_akinci2012 import BoundaryParticles, wall_offset
 from .smoothing import cubic_w
 
@@ -195,7 +197,7 @@ class AkinciSurfaceTension:
         kernels.gradient_sum(x, x, m / rho, nb.ff_off, nb.ff_idx, nb.ff_g, by_component)
         normals = np.ascontiguousarray(by_component.T)
         normals *= self.h
-        kernels.akinci_surface_tension(
+        surface_tension_akinci2013_kernels.akinci_surface_tension(
             x, m, rho, normals, nb.ff_off, nb.ff_idx, boundary.positions, boundary.psi,
             nb.fb_off, nb.fb_idx, self.h, self.rest_density, self.gamma, self.gamma_n, self.beta,
             self.wall_rest, acc,

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernels
+from . import kernels, wcsph_kernels
 from .solver import Solver, StepInfo
 from .state import ParticleState
 
@@ -32,7 +32,7 @@ class WCSPH(Solver):
         c = p.sound_speed
         b = p.rest_density * c * c / TAIT_EXPONENT
         p_over_rho2 = np.empty(len(state))
-        kernels.tait_pressure_over_rho2(rho, p.rest_density, b, TAIT_EXPONENT, p_over_rho2)
+        wcsph_kernels.tait_pressure_over_rho2(rho, p.rest_density, b, TAIT_EXPONENT, p_over_rho2)
         state.add("pressure", p_over_rho2 * rho * rho)
         m = state["mass"]
 
