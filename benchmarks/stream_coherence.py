@@ -123,7 +123,6 @@ def run(surface_tension: float, flow: float, args) -> dict:
             next_id += n
             state.append(new)
             emitted_at = offset
-            solver.invalidate()
         info = solver.step(state, math.inf)
         t += info.dt
         emitted_at -= v0 * info.dt
@@ -133,7 +132,6 @@ def run(surface_tension: float, flow: float, args) -> dict:
                 reached = t
                 next_sample = t
             state.keep(~below)
-            solver.invalidate()
         if next_sample is not None and t >= next_sample:
             sizes = clusters(state["x"], LINK * s)
             samples.append(

@@ -672,7 +672,6 @@ class Simulation:
         """Advances by one solver step of at most dt_max [s]."""
         if self.steps and self.steps % REORDER_EVERY == 0 and len(self.state):
             self.state.reorder(zorder_permutation(self.state["x"], self.h))
-            self.solver.invalidate()
         budget = self.solver.budget
         if len(self.state) == 0:
             dt = min(dt_max, self.params.max_time_step)
@@ -728,9 +727,8 @@ class Simulation:
         held = st["inflow_end"] > self.time
         if held.any():
             age = self.time - st["inflow_start"][held]
-            st["v"][held] = st["inflow_velocity"][held]
-            st["x"][held] = st["inflow_origin"][held] + st["v"][held] * age[:, None]
-            self.solver.invalidate()
+            v = st["inflow_velocity"][held]
+            st.place(held, st["inflow_origin"][held] + v * age[:, None], v)
 
     def _emit(self, t0: float, t1: float) -> None:
         """Adds the particles the pours release in (t0, t1], where they are at t1.
@@ -764,7 +762,6 @@ class Simulation:
             self.summary.emitted += n
             self.summary.emitted_volume += n * self.spacing**3
             self.state.append(new)
-            self.solver.invalidate()
 
     def _check_health(self, info: StepInfo) -> None:
         x, v = self.state["x"], self.state["v"]
@@ -831,7 +828,6 @@ class Simulation:
         if not inside.all():
             self.summary.escaped += int((~inside).sum())
             self.state.keep(inside)
-            self.solver.invalidate()
 
     def frame_arrays(self) -> dict[str, np.ndarray]:
         """The current state as frame arrays, in particle-id order, densities up to date."""
@@ -906,7 +902,6 @@ class Simulation:
         if "heat_cup_temperature" in checkpoint and self.heat is not None and self.heat.cup:
             self.heat.cup.temperature = float(checkpoint["heat_cup_temperature"])
         self.summary.particles = len(self.state)
-        self.solver.invalidate()
 
     # -- the run ------------------------------------------------------------------------------
     @property

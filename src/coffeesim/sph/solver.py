@@ -133,7 +133,8 @@ class Neighbourhood:
         self.boundary = boundary
         self.with_gradients = with_gradients
         self.grid = NeighbourGrid(h)
-        self.valid = False
+        self.valid = False  # False once the solver has moved the particles
+        self.version = 0  # the ParticleState version the lists were built for
 
     def update(self, x: np.ndarray) -> None:
         # Let go of the last lists first: building the new ones beside them doubles the peak.
@@ -210,8 +211,12 @@ class Solver:
 
     # -- pieces -------------------------------------------------------------------------------
     def neighbours(self, state: ParticleState) -> Neighbourhood:
-        if not self.nb.valid:
+        """The neighbour lists of the state's particles as they are: rebuilt when the solver
+        has moved them or the state's version changed (particles added, removed, reordered or
+        placed; state.py)."""
+        if not self.nb.valid or self.nb.version != state.version:
             self.nb.update(state["x"])
+            self.nb.version = state.version
         return self.nb
 
     def wall_weights(self, state: ParticleState) -> np.ndarray:
@@ -403,7 +408,3 @@ class Solver:
     # -- the step -----------------------------------------------------------------------------
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
         raise NotImplementedError
-
-    def invalidate(self) -> None:
-        """Call after particles were added, removed or reordered."""
-        self.nb.valid = False

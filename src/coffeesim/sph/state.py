@@ -10,11 +10,20 @@ and removed together with positions and velocities. Standard names and units:
 - ``density`` [kg/m^3], (n,), the last SPH estimate
 - ``color`` linear RGB, (n, 3) float32
 - ``id`` stable particle ids, (n,) int64
+
+``version`` changes whenever particles are added, removed, reordered or put somewhere by
+hand (``place``), and no two states share one: what is built from a state's particles (the
+solver's neighbour lists) checks it and is rebuilt when it changed.
 """
 
 from __future__ import annotations
 
+from itertools import count
+
 import numpy as np
+
+_versions = count(1)
+"""Source of ParticleState versions, unique over all the states of the process."""
 
 
 class ParticleState:
@@ -22,6 +31,7 @@ class ParticleState:
 
     def __init__(self, **fields: np.ndarray):
         self.fields: dict[str, np.ndarray] = {}
+        self.version = next(_versions)
         for name, arr in fields.items():
             self.add(name, arr)
 
@@ -51,11 +61,13 @@ class ParticleState:
         """Permutes every field: particle k becomes old particle perm[k]."""
         for name, arr in self.fields.items():
             self.fields[name] = np.ascontiguousarray(arr[perm])
+        self.version = next(_versions)
 
     def keep(self, mask: np.ndarray) -> None:
         """Keeps only the particles where mask is true (e.g. to drop escaped particles)."""
         for name, arr in self.fields.items():
             self.fields[name] = np.ascontiguousarray(arr[mask])
+        self.version = next(_versions)
 
     def append(self, other: ParticleState) -> None:
         """Adds other's particles at the end; fields missing on either side are zero-filled."""
@@ -68,3 +80,11 @@ class ParticleState:
             if b is None:
                 b = np.zeros((len(other), *a.shape[1:]), dtype=a.dtype)
             self.fields[name] = np.ascontiguousarray(np.concatenate([a, b]))
+        self.version = next(_versions)
+
+    def place(self, where: np.ndarray, x: np.ndarray, v: np.ndarray) -> None:
+        """Puts the particles selected by ``where`` (a mask or indices) at positions x [m]
+        with velocities v [m/s], outside a solver's step (a pour guiding its new liquid)."""
+        self.fields["x"][where] = x
+        self.fields["v"][where] = v
+        self.version = next(_versions)
