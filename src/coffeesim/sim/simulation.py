@@ -43,7 +43,9 @@ from ..sph.safety_net import SafetyNet
 from ..sph.solver import FluidParameters, Solver, StepInfo
 from ..sph.state import ParticleState
 from ..sph.wcsph import WCSPH
-from .cache import FrameWriter, OutputError, open_cache
+from . import checkpoint
+from .cache import FrameWriter, OutputError
+from .guards import BlowUpError, Guards, SimulationError
 from .world import World, WorldError, build_world, scene_objects
 
 SOLVERS: dict[str, type[Solver]] = {"dfsph": DFSPH, "wcsph": WCSPH, "classic": Classic}
@@ -74,11 +76,6 @@ and counted as escaped (e.g. liquid that ran off the edge of the table)."""
 BYTES_PER_FLUID_PARTICLE = 2000
 BYTES_PER_BOUNDARY_PARTICLE = 200
 MEMORY_FRACTION = 0.8
-DENSITY_RUNAWAY = 0.05
-"""Mean compression (relative to the rest density) that stops a run as blown up when it lasts
-RUNAWAY_STEPS steps: fifty times DFSPH's default tolerance, several times what WCSPH's speed
-of sound allows. A random block may start this compressed; it relaxes within a few steps."""
-RUNAWAY_STEPS = 20
 PARTICLE_STEPS_PER_SECOND = 4e5
 """Pace of the DFSPH dam-break benchmark on a 2-core laptop; for rough time estimates only."""
 
@@ -91,19 +88,6 @@ def unsafe_output_message(path: str) -> str:
         f"[output] dir: {path!r} is not a relative path below the current folder; a scene file "
         "cannot send a run's files elsewhere (give coffeesim run --out to choose a folder)"
     )
-
-
-class SimulationError(RuntimeError):
-    """A scene that cannot be simulated as given (one line, says what to change)."""
-
-
-class BlowUpError(SimulationError):
-    """The simulation became unstable; carries when it happened."""
-
-    def __init__(self, message: str, time: float, step: int):
-        super().__init__(message)
-        self.time = time
-        self.step = step
 
 
 @dataclass(frozen=True)
@@ -266,11 +250,13 @@ class Simulation:
         self.mix, self.heat = self._transport()
         self.warnings = self._warnings()
         self.state = self._spawn()
-        self.max_speed = sim.max_speed or max(10.0 * self.expected_speed, 1.0)
         self._domain = self._domain_box()
         self.time = 0.0
         self.steps = 0
-        self._compressed_steps = 0
+        self.guards = Guards(
+            sim.max_speed or max(10.0 * self.expected_speed, 1.0), sim.min_time_step,
+            sim.solver, self.liquid.density,
+        )  # fmt: skip
         self.next_id = len(self.state)
         self.summary = RunSummary(
             solver=sim.solver,
@@ -685,7 +671,7 @@ class Simulation:
         t0 = self.time
         self.time += info.dt
         self.steps += 1
-        self._check_health(info)
+        self.guards.check(self.state, info, self.time, self.steps)
         e0 = self.energy() if budget is not None else 0.0
         self._remove_escaped()
         if budget is not None:
@@ -763,64 +749,6 @@ class Simulation:
             self.summary.emitted_volume += n * self.spacing**3
             self.state.append(new)
 
-    def _check_health(self, info: StepInfo) -> None:
-        x, v = self.state["x"], self.state["v"]
-        where = f"at t = {self.time:.4f} s (step {self.steps})"
-        bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1))
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise BlowUpError(
-                f"the simulation blew up {where}: particle {int(self.state['id'][i])} has a "
-                "non-finite position or velocity; try a smaller [simulation] max_time_step or "
-                "cfl, or a larger particle_spacing",
-                self.time,
-                self.steps,
-            )
-        speed = np.sqrt((v * v).sum(axis=1))
-        i = int(np.argmax(speed))
-        if speed[i] > self.max_speed:
-            raise BlowUpError(
-                f"the simulation blew up {where}: {self._particle(i)} moves at "
-                f"{speed[i]:.3g} m/s, above "
-                f"the {self.max_speed:.3g} m/s limit ([simulation] max_speed); try a smaller "
-                "cfl or max_time_step"
-                + (", or a larger stiffness" if self.scene.simulation.solver == "classic" else ""),
-                self.time,
-                self.steps,
-            )
-        self._compressed_steps = (
-            self._compressed_steps + 1 if info.density_error > DENSITY_RUNAWAY else 0
-        )
-        if self._compressed_steps >= RUNAWAY_STEPS:
-            rho = self.state["density"]
-            i = int(np.argmax(rho))
-            fix = (
-                "a larger [simulation] stiffness or speed_of_sound"
-                if self.scene.simulation.solver != "dfsph"
-                else "a larger [simulation] max_iterations, or a smaller max_time_step or cfl"
-            )
-            raise BlowUpError(
-                f"the density error ran away {where}: the liquid is compressed by "
-                f"{info.density_error * 100:.1f} % on average (most, "
-                f"{(rho[i] / self.liquid.density - 1) * 100:.0f} %, at {self._particle(i)}); "
-                f"try {fix}",
-                self.time,
-                self.steps,
-            )
-        if info.dt < self.params.min_time_step:
-            raise BlowUpError(
-                f"the time step collapsed {where}: dt = {info.dt:.3g} s is below "
-                f"[simulation] min_time_step = {self.params.min_time_step:g} s "
-                f"(limited by {info.limit})",
-                self.time,
-                self.steps,
-            )
-
-    def _particle(self, i: int) -> str:
-        """'particle <id> near (x, y, z) m' for the particle at index i, for diagnoses."""
-        x = self.state["x"][i]
-        return f"particle {int(self.state['id'][i])} near ({x[0]:.3f}, {x[1]:.3f}, {x[2]:.3f}) m"
-
     def _remove_escaped(self) -> None:
         lo, hi = self._domain
         x = self.state["x"]
@@ -847,61 +775,6 @@ class Simulation:
         if "temperature" in st:
             out["temperature"] = st["temperature"][order]  # °C
         return out
-
-    # -- checkpoints --------------------------------------------------------------------------
-    def checkpoint(self) -> dict[str, np.ndarray]:
-        """The exact state to continue from: every particle field in its current (internal)
-        order, the time, the step count (the reordering schedule) and the solver's last dt."""
-        out = {f"p_{name}": arr for name, arr in self.state.fields.items()}
-        out["sim_time"] = np.float64(self.time)
-        out["sim_steps"] = np.int64(self.steps)
-        out["solver_last_dt"] = np.float64(self.solver.last_dt)
-        out["summary_escaped"] = np.int64(self.summary.escaped)
-        out["summary_wall_hits"] = np.int64(self.summary.wall_hits)
-        out["summary_emitted"] = np.int64(self.summary.emitted)
-        out["summary_emitted_volume"] = np.float64(self.summary.emitted_volume)
-        out["summary_pour_skipped"] = np.int64(self.summary.pour_skipped)
-        out["next_id"] = np.int64(self.next_id)
-        out["guard_compressed_steps"] = np.int64(self._compressed_steps)
-        if self.heat is not None and self.heat.cup is not None:
-            out["heat_cup_temperature"] = np.float64(self.heat.cup.temperature)
-        return out
-
-    def _open_resumed(self, out: Path) -> int:
-        """Restores the state of the last frame in out; returns the index of the next frame."""
-        if not out.exists():
-            return 0
-        cache = open_cache(out)
-        if cache.scene_toml != scene_to_toml(self.scene):
-            raise OutputError(f"cannot resume {out}: it holds a run of a different scene")
-        done = len(cache)
-        if done == 0:
-            return 0
-        try:
-            self.restore(cache.state(done - 1))
-        except (KeyError, ValueError) as exc:
-            raise OutputError(
-                f"cannot resume {out}: frame {done - 1} holds an incomplete checkpoint ({exc})"
-            ) from None
-        return done
-
-    def restore(self, checkpoint: dict[str, np.ndarray]) -> None:
-        """Continue from a checkpoint written by :meth:`checkpoint` (of the same scene)."""
-        fields = {k[2:]: np.array(v) for k, v in checkpoint.items() if k.startswith("p_")}
-        self.state = ParticleState(**fields)
-        self.time = float(checkpoint["sim_time"])
-        self.steps = int(checkpoint["sim_steps"])
-        self.solver.last_dt = float(checkpoint["solver_last_dt"])
-        self.summary.escaped = int(checkpoint["summary_escaped"])
-        self.summary.wall_hits = int(checkpoint["summary_wall_hits"])
-        self.summary.emitted = int(checkpoint["summary_emitted"])
-        self.summary.emitted_volume = float(checkpoint["summary_emitted_volume"])
-        self.summary.pour_skipped = int(checkpoint["summary_pour_skipped"])
-        self.next_id = int(checkpoint["next_id"])
-        self._compressed_steps = int(checkpoint["guard_compressed_steps"])
-        if "heat_cup_temperature" in checkpoint and self.heat is not None and self.heat.cup:
-            self.heat.cup.temperature = float(checkpoint["heat_cup_temperature"])
-        self.summary.particles = len(self.state)
 
     # -- the run ------------------------------------------------------------------------------
     @property
@@ -931,7 +804,7 @@ class Simulation:
             raise OutputError(unsafe_output_message(self.scene.output.dir))
         out = Path(out_dir if out_dir is not None else self.scene.output.dir)
         frames = self.frame_count
-        first = self._open_resumed(out) if resume else 0
+        first = checkpoint.resume(self, out) if resume else 0
         if first:
             writer = FrameWriter.resume(out)
         else:
@@ -945,7 +818,7 @@ class Simulation:
         steps_before = self.steps
         try:
             if not first:
-                writer.write_frame(self.time, self.frame_arrays(), self.checkpoint())
+                writer.write_frame(self.time, self.frame_arrays(), checkpoint.capture(self))
             for k in range(max(first, 1), frames):
                 target = k * frame_dt
                 while self.time < target - 1e-12 * max(1.0, target):
@@ -976,7 +849,7 @@ class Simulation:
                             )
                         )  # fmt: skip
                 self.time = max(self.time, target)  # absorb round-off at the frame time
-                writer.write_frame(self.time, self.frame_arrays(), self.checkpoint())
+                writer.write_frame(self.time, self.frame_arrays(), checkpoint.capture(self))
             summary.status = "finished"
         except (BlowUpError, OutputError) as exc:
             summary.status = "failed"
