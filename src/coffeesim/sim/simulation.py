@@ -12,7 +12,6 @@ are kept.
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -43,9 +42,10 @@ from ..sph.safety_net import SafetyNet
 from ..sph.solver import FluidParameters, Solver, StepInfo
 from ..sph.state import ParticleState
 from ..sph.wcsph import WCSPH
-from . import checkpoint
+from . import checkpoint, preflight
 from .cache import FrameWriter, OutputError
 from .guards import BlowUpError, Guards, SimulationError
+from .preflight import Estimate, half_extents
 from .world import World, WorldError, build_world, scene_objects
 
 SOLVERS: dict[str, type[Solver]] = {"dfsph": DFSPH, "wcsph": WCSPH, "classic": Classic}
@@ -69,15 +69,6 @@ liquid that splashes farther is removed and counted as escaped."""
 ESCAPE_DISTANCE = 1.0
 """Particles farther than this [m] outside the box around all walls and liquid are removed
 and counted as escaped (e.g. liquid that ran off the edge of the table)."""
-
-# Memory per particle, measured on the dam-break benchmark and rounded up: the state,
-# neighbour lists with per-pair gradient factors (about 33 neighbours at h = 2 spacings) and solver
-# scratch arrays. Boundary particles keep only positions, volumes and their grid.
-BYTES_PER_FLUID_PARTICLE = 2000
-BYTES_PER_BOUNDARY_PARTICLE = 200
-MEMORY_FRACTION = 0.8
-PARTICLE_STEPS_PER_SECOND = 4e5
-"""Pace of the DFSPH dam-break benchmark on a 2-core laptop; for rough time estimates only."""
 
 
 _NO_WALL = Wall("none", np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), 0.0, 0.0)
@@ -115,25 +106,6 @@ class Progress:
         return self.elapsed * (1.0 - self.fraction) / self.fraction
 
 
-@dataclass(frozen=True)
-class Estimate:
-    """What a scene will cost, known before it runs (rough: the pace is this machine's)."""
-
-    particles: int
-    wall_particles: int
-    memory_bytes: int
-    steps: int  # from the time-step limits at the expected speed
-    wall_seconds: float
-
-    def describe(self) -> str:
-        minutes = self.wall_seconds / 60.0
-        pace = f"{minutes:.0f} min" if minutes >= 1.5 else f"{self.wall_seconds:.0f} s"
-        return (
-            f"about {self.particles:,} particles (+{self.wall_particles:,} wall), "
-            f"{self.memory_bytes / 2**20:,.0f} MiB, {self.steps:,} steps, roughly {pace}"
-        )
-
-
 @dataclass
 class RunSummary:
     """What a run did; also stored in the run's run.json."""
@@ -167,26 +139,6 @@ class RunSummary:
         return asdict(self)
 
 
-def _half_extents(block) -> np.ndarray:
-    """Half extents [m] of a spawn block's bounding box (x, y, z)."""
-    if block.shape == "box":
-        return np.asarray(block.size, dtype=np.float64) / 2
-    return np.array([block.radius, block.height / 2, block.radius])
-
-
-def _memory_bytes(fluid: int, boundary: int) -> int:
-    """Memory [bytes] a run needs for that many liquid and wall particles."""
-    return fluid * BYTES_PER_FLUID_PARTICLE + boundary * BYTES_PER_BOUNDARY_PARTICLE
-
-
-def _available_memory() -> int:
-    """Bytes of physical memory available now (Linux); a large number where unknown."""
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return 1 << 50
-
-
 class Simulation:
     """A scene made ready to step (see the module docstring)."""
 
@@ -203,7 +155,7 @@ class Simulation:
         except WorldError as exc:
             raise SimulationError(str(exc)) from None
         self.emitters = self._emitters()
-        self._check_size()
+        preflight.check_size(scene, self.world, self.emitters)
 
         self.expected_speed = self._expected_speed()
         self.params = FluidParameters(
@@ -248,8 +200,13 @@ class Simulation:
         )
         self.solver = solver_cls(self.params, self.boundary, net)
         self.mix, self.heat = self._transport()
-        self.warnings = self._warnings()
-        self.state = self._spawn()
+        self.state, spawn_warnings = self._spawn()
+        self.warnings = [
+            *preflight.scene_warnings(
+                scene, self.world, self.params, self.mix is not None, self.estimate().steps
+            ),
+            *spawn_warnings,
+        ]
         self._domain = self._domain_box()
         self.time = 0.0
         self.steps = 0
@@ -263,6 +220,13 @@ class Simulation:
             particles=len(self.state),
             boundary_particles=len(self.boundary),
         )
+
+    def estimate(self) -> Estimate:
+        """Particle count, memory and a rough wall time, before running (preflight.py)."""
+        return preflight.estimate(
+            self.scene, self.world, self.emitters, self.params, len(self.boundary),
+            self.expected_speed,
+        )  # fmt: skip
 
     # -- set-up -------------------------------------------------------------------------------
     def _transport(self) -> tuple[LiquidMix | None, HeatConduction | None]:
@@ -320,117 +284,6 @@ class Simulation:
             return index, None
         return index, given if given is not None else settings.start_temperature
 
-    def _estimated_counts(self) -> tuple[int, int]:
-        s = self.spacing
-        fluid = 0
-        for block in self.scene.spawn:
-            if block.count is not None:
-                fluid += block.count
-            else:
-                fluid += round(
-                    block_volume(block.shape, block.size, block.radius, block.height) / s**3
-                )
-        poured = sum(e.emitted_volume(self.scene.simulation.duration) for e in self.emitters)
-        if self.world.cup is not None and self.scene.cup.fill > 0.0:
-            poured += self.scene.cup.fill * self.world.cup.capacity_ml * 1e-6
-        fluid += round(poured / s**3)
-        area = sum(obj.mesh.area for obj in self.world.objects)
-        tank = self.scene.tank
-        if tank is not None:
-            e = np.subtract(tank.max, tank.min)
-            area += 2 * (e[0] * e[1] + e[1] * e[2]) + e[0] * e[2] * (1 if tank.open_top else 2)
-        if self.scene.table.enabled:
-            area += self.scene.table.size[0] * self.scene.table.size[1]
-        return fluid, math.ceil(area / s**2)
-
-    def estimate(self) -> Estimate:
-        """Particle count, memory and a rough wall time, before running."""
-        fluid, _ = self._estimated_counts()
-        boundary = len(self.boundary)
-        need = _memory_bytes(fluid, boundary)
-        p = self.params
-        dt = min(p.max_time_step, p.cfl * 0.4 * p.spacing / max(self.expected_speed, 1e-9))
-        if p.effective_kinematic_viscosity > 0:
-            dt = min(dt, 0.125 * p.h**2 / p.effective_kinematic_viscosity)
-        if self.scene.simulation.solver != "dfsph":
-            dt = min(dt, 0.4 * p.h / (p.sound_speed + self.expected_speed))
-        steps = math.ceil(self.scene.simulation.duration / dt)
-        return Estimate(fluid, boundary, need, steps, steps * fluid / PARTICLE_STEPS_PER_SECOND)
-
-    def _warnings(self) -> list[str]:
-        """Settings that work but are probably not what the user meant, one line each."""
-        out = []
-        tank = self.scene.tank
-        for k, block in enumerate(self.scene.spawn, start=1):
-            half = _half_extents(block)
-            lo = np.asarray(block.center) - half
-            hi = np.asarray(block.center) + half
-            if tank is not None:
-                inner_lo = np.asarray(tank.min)
-                inner_hi = np.array([tank.max[0], np.inf if tank.open_top else tank.max[1],
-                                     tank.max[2]])  # fmt: skip
-                outer_lo = inner_lo - self.spacing
-                outer_hi = np.asarray(tank.max) + self.spacing
-                inside = np.all(lo >= inner_lo - 1e-9) and np.all(hi <= inner_hi + 1e-9)
-                apart = np.any(hi <= outer_lo) or np.any(lo >= outer_hi)
-                if not inside and not apart:
-                    out.append(
-                        f"[[spawn]] #{k} reaches into the tank walls; its particles there start "
-                        "inside a wall and are pushed out at the first step"
-                    )
-                    continue
-            table = self.scene.table
-            on_table = np.all(np.abs(np.asarray(block.center)[[0, 2]]) < np.asarray(table.size) / 2)
-            if table.enabled and lo[1] < 0.0 and on_table and (tank is None or apart):
-                out.append(
-                    f"[[spawn]] #{k} reaches {-lo[1]:.3g} m below the table top (y = 0); "
-                    "those particles start inside the table and are pushed out at the first step"
-                )
-        cup = self.world.cup
-        if tank is not None and cup is not None:
-            lo, hi = cup.mesh.bounds
-            if np.any(lo < np.asarray(tank.min) - 1e-9) or np.any(
-                hi[[0, 2]] > np.asarray(tank.max)[[0, 2]] + 1e-9
-            ):
-                out.append(
-                    "the cup is not inside the tank: it crosses the tank walls, and liquid "
-                    "near them sees both; move [cup] position or enlarge the tank"
-                )
-        duration = self.scene.simulation.duration
-        for k, pour in enumerate(self.scene.pour, start=1):
-            if pour.start >= duration:
-                out.append(
-                    f"[[pour]] #{k} starts at {pour.start:g} s, after the run ends "
-                    f"({duration:g} s): it pours nothing"
-                )
-        solver = self.scene.simulation.solver
-        if self.mix is not None and solver != "dfsph":
-            out.append(
-                f"[simulation] solver: {solver} keeps one rest density (the [liquid]'s), so "
-                "mixed or heated liquid does not sink or rise by its density; use dfsph for that"
-            )
-        p = self.params
-        nu = p.effective_kinematic_viscosity
-        if nu > 0 and 0.125 * p.h**2 / nu < 0.1 * p.max_time_step:
-            out.append(
-                f"the viscosity limits the time step to {0.125 * p.h**2 / nu:.2g} s "
-                f"(0.125 h^2 / nu, explicit viscosity): about {self.estimate().steps:,} steps; "
-                "a larger particle_spacing shortens the run (the step grows with its square)"
-            )
-        return out
-
-    def _check_size(self) -> None:
-        fluid, boundary = self._estimated_counts()
-        need = _memory_bytes(fluid, boundary)
-        have = _available_memory()
-        if need > MEMORY_FRACTION * have or fluid + boundary >= 2**31 - 1:
-            raise SimulationError(
-                f"[simulation] particle_spacing: {self.spacing:g} m needs about {fluid:,} liquid "
-                f"and {boundary:,} wall particles ({need / 2**30:.1f} GiB), more than the "
-                f"{have / 2**30:.1f} GiB of memory available; use a larger particle_spacing "
-                "or smaller blocks"
-            )
-
     def _emitters(self) -> list[Emitter]:
         """One emitter per nozzle of each [[pour]] (a pour from all spouts shares its flow)."""
         out = []
@@ -481,7 +334,7 @@ class Simulation:
         top = floor + self.spacing
         v0 = 0.0
         for block in self.scene.spawn:
-            top = max(top, block.center[1] + _half_extents(block)[1])
+            top = max(top, block.center[1] + half_extents(block)[1])
             v0 = max(v0, float(np.linalg.norm(block.velocity)))
         for e in self.emitters:
             top = max(top, float(e.position[1]))
@@ -541,7 +394,7 @@ class Simulation:
         if self.world.cup is not None:
             pts.append(self.world.cup.mesh.bounds)
         for block in self.scene.spawn:
-            half = _half_extents(block)
+            half = half_extents(block)
             pts.append(np.array([np.subtract(block.center, half), np.add(block.center, half)]))
         if self.scene.tank is not None:
             pts.append(np.array([self.scene.tank.min, self.scene.tank.max]))
@@ -550,7 +403,10 @@ class Simulation:
         pts = np.concatenate(pts)
         return pts.min(axis=0) - OBJECT_REACH, pts.max(axis=0) + OBJECT_REACH
 
-    def _spawn(self) -> ParticleState:
+    def _spawn(self) -> tuple[ParticleState, list[str]]:
+        """The liquid at the start (the [[spawn]] blocks and the cup's fill), Z-ordered, and
+        the warnings about particles left out of it."""
+        warnings: list[str] = []
         s = self.spacing
         rng = np.random.default_rng(self.scene.simulation.seed)
         xs, vs = [], []
@@ -579,12 +435,13 @@ class Simulation:
                     )  # fmt: skip
                 except SamplingError as exc:
                     raise SimulationError(f"{where}: {exc}") from None
-            pts = self._outside_objects(pts, where)
+            pts, left_out = self._outside_objects(pts, where)
+            warnings += left_out
             xs.append(pts)
             vs.append(np.broadcast_to(np.asarray(block.velocity, dtype=np.float64), pts.shape))
         cup = self.scene.cup
         if cup is not None and cup.fill > 0.0 and self.world.cup is not None:
-            pts = self._outside_objects(cavity_lattice(self.world.cup.mesh, s), None)
+            pts, _ = self._outside_objects(cavity_lattice(self.world.cup.mesh, s), None)
             n = round(cup.fill * self.world.cup.capacity_ml * 1e-6 / s**3)
             xs.append(pts[:n])
             vs.append(np.zeros((len(xs[-1]), 3)))
@@ -594,7 +451,7 @@ class Simulation:
         state = self._liquid(x.astype(np.float64), v.astype(np.float64), 0, source=None)
         if n:
             state.reorder(zorder_permutation(state["x"], self.h))
-        return state
+        return state, warnings
 
     def _liquid(
         self, x: np.ndarray, v: np.ndarray, first_id: int, source: int | None, **extra
@@ -625,21 +482,22 @@ class Simulation:
             **extra,
         )
 
-    def _outside_objects(self, pts: np.ndarray, where: str | None) -> np.ndarray:
-        """The points [m] not inside (or within half a spacing of) a cup or machine; a
-        warning says how many of the block named by where were left out. Pushed out instead,
-        they could leave on the far side of a thin wall."""
+    def _outside_objects(self, pts: np.ndarray, where: str | None) -> tuple[np.ndarray, list[str]]:
+        """The points [m] not inside (or within half a spacing of) a cup or machine, and a
+        warning per solid saying how many of the block named by where were left out. Pushed
+        out instead, they could leave on the far side of a thin wall."""
         keep = np.ones(len(pts), dtype=bool)
+        warnings = []
         for w in self.walls:
             if w.sdf is not None and len(pts):
                 inside = w.sdf.distance(pts) < 0.5 * self.spacing
                 if inside.any() and where is not None:
-                    self.warnings.append(
+                    warnings.append(
                         f"{where}: {int((inside & keep).sum())} of its particles lie inside the "
                         f"{w.name} and are left out"
                     )
                 keep &= ~inside
-        return pts[keep]
+        return pts[keep], warnings
 
     def _domain_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Where particles are simulated: ESCAPE_DISTANCE around the walls and the liquid,
