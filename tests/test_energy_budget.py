@@ -15,29 +15,19 @@ from benchmark_scripts import load_benchmark
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.energy_budget import TERMS, mechanical_energy, releasable_energy
+from scenes import SOLVERS, scene_toml, tank_toml
 
-SOLVERS = ["dfsph", "wcsph", "classic"]
 
-
-def drop_scene(solver: str, extra: str = "", surface_tension: float = 0.0) -> str:
-    """A 4 cm block of water at 1 cm spacing dropped 6 cm into a 10 cm open tank."""
-    return f"""
-[simulation]
-solver = "{solver}"
-particle_spacing = 0.01
-{extra}
-[liquid]
-preset = "water"
-surface_tension = {surface_tension}
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.3, 0.1]
-[table]
-enabled = false
-[[spawn]]
-center = [0.05, 0.08, 0.05]
-size = [0.04, 0.04, 0.04]
-"""
+def drop_scene(solver: str, surface_tension: float = 0.0) -> str:
+    """A 4 cm block of water at 1 cm spacing dropped 6 cm into a 10 cm open tank (0.3 m
+    high); surface tension in N/m."""
+    return tank_toml(
+        (0.1, 0.3, 0.1),
+        (0.04, 0.04, 0.04),
+        (0.05, 0.08, 0.05),
+        simulation={"solver": solver, "particle_spacing": 0.01},
+        liquid={"preset": "water", "surface_tension": surface_tension},
+    )
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -80,22 +70,16 @@ def test_a_budget_does_not_change_the_run():
 
 def test_a_lone_falling_particle_has_only_the_integration_term():
     sim = Simulation(
-        loads_scene("""
-[simulation]
-particle_spacing = 0.01
-max_time_step = 0.002
-[liquid]
-preset = "water"
-surface_tension = 0.0
-[table]
-enabled = false
-[tank]
-min = [-0.5, -2.0, -0.5]
-max = [0.5, 1.0, 0.5]
-[[spawn]]
-center = [0.0, 0.5, 0.0]
-size = [0.01, 0.01, 0.01]
-""")
+        loads_scene(
+            tank_toml(
+                (0.5, 1.0, 0.5),
+                (0.01, 0.01, 0.01),
+                (0.0, 0.5, 0.0),
+                tank_min=(-0.5, -2.0, -0.5),
+                simulation={"particle_spacing": 0.01, "max_time_step": 0.002},
+                liquid={"preset": "water", "surface_tension": 0.0},
+            )
+        )
     )
     assert len(sim.state) == 1
     budget = sim.attach_budget()
@@ -114,24 +98,23 @@ def test_removal_and_inflow_are_booked():
     """A pour books the energy of the particles it adds; a particle leaving the domain takes
     its energy with it."""
     sim = Simulation(
-        loads_scene("""
-[simulation]
-particle_spacing = 0.004
-[liquid]
-preset = "water"
-surface_tension = 0.0
-[table]
-enabled = false
-[tank]
-min = [-0.05, 0.0, -0.05]
-max = [0.05, 0.2, 0.05]
-[[pour]]
-position = [0.0, 0.15, 0.0]
-direction = [0.0, -1.0, 0.0]
-diameter = 0.01
-flow_rate = 1.0e-5
-stop = 0.05
-""")
+        loads_scene(
+            scene_toml(
+                simulation={"particle_spacing": 0.004},
+                liquid={"preset": "water", "surface_tension": 0.0},
+                table={"enabled": False},
+                tank={"min": [-0.05, 0.0, -0.05], "max": [0.05, 0.2, 0.05]},
+                pour=[
+                    {
+                        "position": [0.0, 0.15, 0.0],
+                        "direction": [0.0, -1.0, 0.0],
+                        "diameter": 0.01,
+                        "flow_rate": 1.0e-5,
+                        "stop": 0.05,
+                    }
+                ],
+            )
+        )
     )
     budget = sim.attach_budget()
     while sim.time < 0.06:
@@ -175,9 +158,8 @@ def _benchmark():
     return load_benchmark("energy_budget")
 
 
-def test_the_benchmark_prints_a_budget(tmp_path, capsys):
-    scene = tmp_path / "drop.toml"
-    scene.write_text(drop_scene("dfsph"))
+def test_the_benchmark_prints_a_budget(capsys, write_scene):
+    scene = write_scene(drop_scene("dfsph"), "drop.toml")
     assert _benchmark().main([str(scene), "--duration", "0.03", "--interval", "0.01"]) == 0
     out = capsys.readouterr().out
     assert "Totals over 0.030 s" in out

@@ -20,6 +20,7 @@ import pytest
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.initial_pressure import initial_pressure
+from scenes import scene_toml, tank_toml
 
 G = np.array([0.0, -9.81, 0.0])
 RHO = 998.0
@@ -101,21 +102,14 @@ def test_open_face_matches_the_impulsive_dam_break_pressure():
 def test_a_block_set_down_at_rest_neither_sags_nor_bounces():
     spacing = 0.008
     sim = Simulation(
-        loads_scene(f"""
-[simulation]
-solver = "dfsph"
-particle_spacing = {spacing}
-[liquid]
-preset = "water"
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.08, 0.24, 0.08]
-[table]
-enabled = false
-[[spawn]]
-center = [0.04, 0.08, 0.04]
-size = [0.08, 0.16, 0.08]
-""")
+        loads_scene(
+            tank_toml(
+                (0.08, 0.24, 0.08),
+                (0.08, 0.16, 0.08),
+                simulation={"solver": "dfsph", "particle_spacing": spacing},
+                liquid={"preset": "water"},
+            )
+        )
     )
     start = sim.state["x"][:, 1].mean()
     heights = []
@@ -132,17 +126,14 @@ def test_liquid_filling_a_mug_starts_near_hydrostatic():
     depth (0.93 median measured), and nowhere with more."""
     spacing = 0.003
     sim = Simulation(
-        loads_scene(f"""
-[simulation]
-particle_spacing = {spacing}
-[liquid]
-preset = "water"
-[machine]
-model = "none"
-[cup]
-model = "mug"
-fill = 0.7
-""")
+        loads_scene(
+            scene_toml(
+                simulation={"particle_spacing": spacing},
+                liquid={"preset": "water"},
+                machine={"model": "none"},
+                cup={"model": "mug", "fill": 0.7},
+            )
+        )
     )
     x = sim.state["x"]
     rho0 = sim.liquid.density

@@ -16,33 +16,26 @@ import pytest
 from coffeesim.scene import loads_scene
 from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
+from scenes import SOLVERS, tank_toml
 
-SOLVERS = ["dfsph", "wcsph", "classic"]
 G = 9.81
 
 
 def tank_scene(solver="dfsph", spacing=0.01, tank=(0.1, 0.3, 0.1), block=(0.1, 0.2, 0.1),
-               open_top=True, extra_sim="", distribution="uniform", corner=True):  # fmt: skip
-    """A tank with its inner corner at the origin and a block standing in its corner."""
-    cx = block[0] / 2 if corner else tank[0] / 2
-    return loads_scene(f"""
-[simulation]
-solver = "{solver}"
-particle_spacing = {spacing}
-{extra_sim}
-[liquid]
-preset = "water"
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [{tank[0]}, {tank[1]}, {tank[2]}]
-open_top = {str(open_top).lower()}
-[table]
-enabled = false
-[[spawn]]
-distribution = "{distribution}"
-center = [{cx}, {block[1] / 2}, {block[2] / 2}]
-size = [{block[0]}, {block[1]}, {block[2]}]
-""")
+               open_top=True, distribution="uniform", **simulation):  # fmt: skip
+    """Water at spacing (m) in a tank from the origin to tank (m), a block of size block (m)
+    standing in its corner at the origin; further [simulation] keys (duration in s, fps,
+    seed) as keywords."""
+    return loads_scene(
+        tank_toml(
+            tank,
+            block,
+            simulation={"solver": solver, "particle_spacing": spacing, **simulation},
+            liquid={"preset": "water"},
+            tank={"open_top": open_top},
+            spawn={"distribution": distribution},
+        )
+    )
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -125,7 +118,7 @@ def test_still_tank_keeps_its_volume(settled_tank):
 def test_dam_break_conserves_particles_and_never_leaks(solver, tmp_path):
     """A dam break sloshing in a closed-lid tank for 0.6 s: count conserved, all inside."""
     scene = tank_scene(solver, spacing=0.01, tank=(0.4, 0.25, 0.1), block=(0.1, 0.2, 0.1),
-                       open_top=False, extra_sim="duration = 0.6\nfps = 10")  # fmt: skip
+                       open_top=False, duration=0.6, fps=10)  # fmt: skip
     sim = Simulation(scene)
     n = len(sim.state)
     summary = sim.run(tmp_path / "run")
@@ -145,7 +138,7 @@ def test_dam_break_conserves_particles_and_never_leaks(solver, tmp_path):
 def test_same_seed_gives_byte_identical_frames(tmp_path):
     scene = tank_scene(
         "dfsph", spacing=0.01, tank=(0.2, 0.2, 0.1), block=(0.1, 0.1, 0.1),
-        distribution="random", extra_sim="duration = 0.1\nfps = 20\nseed = 7",
+        distribution="random", duration=0.1, fps=20, seed=7,
     )  # fmt: skip
     for name in ("a", "b"):
         Simulation(scene).run(tmp_path / name)
@@ -177,7 +170,7 @@ def surge_front(positions: np.ndarray, spacing: float) -> float:
 
 def dam_break_front(solver: str, spacing: float, a: float = 0.1, duration: float = 0.25):
     scene = tank_scene(solver, spacing=spacing, tank=(5 * a, 2.5 * a, 0.05), block=(a, 2 * a, 0.05),
-                       extra_sim=f"duration = {duration}\nfps = 100")  # fmt: skip
+                       duration=duration, fps=100)  # fmt: skip
     sim = Simulation(scene)
     frame_dt = 0.01
     ts, zs = [], []
@@ -203,29 +196,19 @@ def test_dam_break_front_follows_martin_moyce(solver):
     assert (ratio < 1.30).all() and (ratio > 0.80).all(), ratio
 
 
-def test_pure_python_matches_compiled(tmp_path):
+def test_pure_python_matches_compiled(tmp_path, write_scene):
     """The same tiny run with NUMBA_DISABLE_JIT=1 (plain Python loops) and compiled agrees."""
     import os
     import subprocess
     import sys
 
-    text = """
-[simulation]
-particle_spacing = 0.04
-duration = 0.04
-fps = 25
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.16, 0.16, 0.08]
-[table]
-enabled = false
-[[spawn]]
-distribution = "random"
-center = [0.04, 0.04, 0.04]
-size = [0.08, 0.08, 0.08]
-"""
-    scene_file = tmp_path / "tiny.toml"
-    scene_file.write_text(text)
+    text = tank_toml(
+        (0.16, 0.16, 0.08),
+        (0.08, 0.08, 0.08),
+        simulation={"particle_spacing": 0.04, "duration": 0.04, "fps": 25},
+        spawn={"distribution": "random"},
+    )
+    scene_file = write_scene(text, "tiny.toml")
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     subprocess.run(
         [sys.executable, "-m", "coffeesim.cli", "run", str(scene_file), "--quiet",
