@@ -13,31 +13,22 @@ import pytest
 
 from coffeesim.cli import main
 from coffeesim.sim.cache import open_cache
-
-TINY = """
-[simulation]
-particle_spacing = 0.02
-duration = {duration}
-fps = 10
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.2, 0.2, 0.1]
-[table]
-enabled = false
-[[spawn]]
-center = [0.05, 0.05, 0.05]
-size = [0.1, 0.1, 0.1]
-"""
+from scenes import tank_toml
 
 
-def write(tmp_path, text, name="scene.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
+def tiny(duration: float, **simulation) -> str:
+    """A 10 cm cube of water at 2 cm spacing (125 particles) standing in the corner of a
+    20 x 20 x 10 cm tank, run for duration (s) at 10 frames per second; further [simulation]
+    keys as keywords."""
+    return tank_toml(
+        (0.2, 0.2, 0.1),
+        (0.1, 0.1, 0.1),
+        simulation={"particle_spacing": 0.02, "duration": duration, "fps": 10, **simulation},
+    )
 
 
-def test_run_writes_frames_and_prints_summary(tmp_path, capsys):
-    scene = write(tmp_path, TINY.format(duration=0.2))
+def test_run_writes_frames_and_prints_summary(tmp_path, capsys, write_scene):
+    scene = write_scene(tiny(0.2))
     assert main(["run", str(scene), "--out", str(tmp_path / "run"), "--quiet"]) == 0
     out = capsys.readouterr().out
     for word in ("particles", "steps", "wall time", "density error", "finished"):
@@ -55,8 +46,8 @@ def test_run_writes_frames_and_prints_summary(tmp_path, capsys):
     assert tuple(iio.immeta(preview, plugin="FFMPEG")["size"]) == (640, 360)
 
 
-def test_run_without_preview(tmp_path, capsys):
-    scene = write(tmp_path, TINY.format(duration=0.1))
+def test_run_without_preview(tmp_path, capsys, write_scene):
+    scene = write_scene(tiny(0.1))
     run = tmp_path / "run"
     assert main(["run", str(scene), "--out", str(run), "--quiet", "--no-preview"]) == 0
     assert "preview.mp4" not in capsys.readouterr().out
@@ -81,15 +72,15 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", list(BAD))
-def test_bad_scene_is_one_line_exit_2_and_keeps_earlier_frames(case, tmp_path, capsys):
-    good = write(tmp_path, TINY.format(duration=0.1), "good.toml")
+def test_bad_scene_is_one_line_exit_2_and_keeps_earlier_frames(case, tmp_path, capsys, write_scene):
+    good = write_scene(tiny(0.1), "good.toml")
     run_dir = tmp_path / "run"
     assert main(["run", str(good), "--out", str(run_dir), "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in (run_dir / "frames").iterdir()}
     capsys.readouterr()
 
     text, key = BAD[case]
-    bad = write(tmp_path, text, "bad.toml")
+    bad = write_scene(text, "bad.toml")
     assert main(["run", str(bad), "--out", str(run_dir), "--force", "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
@@ -107,8 +98,8 @@ def test_missing_scene_file(tmp_path, capsys):
     assert "nope.toml" in err and "not found" in err
 
 
-def test_existing_run_is_not_overwritten_without_force(tmp_path, capsys):
-    scene = write(tmp_path, TINY.format(duration=0.1))
+def test_existing_run_is_not_overwritten_without_force(tmp_path, capsys, write_scene):
+    scene = write_scene(tiny(0.1))
     run_dir = tmp_path / "run"
     assert main(["run", str(scene), "--out", str(run_dir), "--quiet"]) == 0
     capsys.readouterr()
@@ -117,9 +108,9 @@ def test_existing_run_is_not_overwritten_without_force(tmp_path, capsys):
     assert main(["run", str(scene), "--out", str(run_dir), "--quiet", "--force"]) == 0
 
 
-def test_blow_up_stops_with_exit_3_and_keeps_frames(tmp_path, capsys):
-    text = TINY.format(duration=0.5).replace("fps = 10", "fps = 10\nmax_speed = 0.5")
-    scene = write(tmp_path, text)
+def test_blow_up_stops_with_exit_3_and_keeps_frames(tmp_path, capsys, write_scene):
+    text = tiny(0.5, max_speed=0.5)
+    scene = write_scene(text)
     assert main(["run", str(scene), "--out", str(tmp_path / "run"), "--quiet"]) == 3
     err = capsys.readouterr().err
     assert "blew up" in err and "max_speed" in err and "Traceback" not in err
@@ -136,8 +127,8 @@ def test_presets_and_schema(capsys):
     assert '"simulation"' in capsys.readouterr().out
 
 
-def test_ctrl_c_stops_cleanly_and_keeps_frames(tmp_path):
-    scene = write(tmp_path, TINY.format(duration=20.0))
+def test_ctrl_c_stops_cleanly_and_keeps_frames(tmp_path, write_scene):
+    scene = write_scene(tiny(20.0))
     run_dir = tmp_path / "run"
     env = dict(os.environ)
     proc = subprocess.Popen(
@@ -172,21 +163,23 @@ def test_ctrl_c_stops_cleanly_and_keeps_frames(tmp_path):
     assert all(frame.count > 0 for frame in cache)
 
 
-def test_scene_file_cannot_send_output_outside_the_current_folder(tmp_path, capsys, monkeypatch):
+def test_scene_file_cannot_send_output_outside_the_current_folder(
+    tmp_path, capsys, monkeypatch, write_scene
+):
     monkeypatch.chdir(tmp_path)
     target = tmp_path / "elsewhere"
-    scene = write(tmp_path, TINY.format(duration=0.1) + f"[output]\ndir = '{target}'\n")
+    scene = write_scene(tiny(0.1) + f"[output]\ndir = '{target}'\n")
     assert main(["run", str(scene), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "scene.toml" in err and "[output] dir" in err and "--out" in err
     assert not target.exists()
-    escape = write(tmp_path, TINY.format(duration=0.1) + "[output]\ndir = '../escape'\n", "e.toml")
+    escape = write_scene(tiny(0.1) + "[output]\ndir = '../escape'\n", "e.toml")
     assert main(["run", str(escape), "--quiet"]) == 2
     assert not (tmp_path.parent / "escape").exists()
     # the user's own --out may name any folder
     assert main(["run", str(scene), "--out", str(target), "--quiet"]) == 0
     assert (target / "frames" / "000000.npz").exists()
     # relative below the current folder is fine
-    inside = write(tmp_path, TINY.format(duration=0.1) + "[output]\ndir = 'runs/a'\n", "i.toml")
+    inside = write_scene(tiny(0.1) + "[output]\ndir = 'runs/a'\n", "i.toml")
     assert main(["run", str(inside), "--quiet"]) == 0
     assert (tmp_path / "runs" / "a" / "run.json").exists()

@@ -16,21 +16,14 @@ from coffeesim.cli import main
 from coffeesim.scene import SceneError, loads_scene
 from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation, SimulationError
+from scenes import tank_toml
 
-SCENE = """
-[simulation]
-particle_spacing = 0.01
-duration = 1.0
-fps = 20
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.2, 0.1]
-[table]
-enabled = false
-[[spawn]]
-center = [0.05, 0.08, 0.05]
-size = [0.1, 0.16, 0.1]
-"""
+# 1600 particles of water standing in the corner of a 30 x 20 x 10 cm tank, 21 frames
+SCENE = tank_toml(
+    (0.3, 0.2, 0.1),
+    (0.1, 0.16, 0.1),
+    simulation={"particle_spacing": 0.01, "duration": 1.0, "fps": 20},
+)
 
 
 @contextlib.contextmanager
@@ -50,9 +43,10 @@ def small_disk(path, size):
         subprocess.run(["umount", "-l", str(path)], check=False)
 
 
-def test_full_disk_stops_the_run_keeps_frames_and_leaves_no_partial_file(tmp_path, capsys):
-    scene = tmp_path / "scene.toml"
-    scene.write_text(SCENE)
+def test_full_disk_stops_the_run_keeps_frames_and_leaves_no_partial_file(
+    tmp_path, capsys, write_scene
+):
+    scene = write_scene(SCENE)
     with small_disk(tmp_path / "disk", "1m") as disk:
         run_dir = disk / "run"
         rc = main(["run", str(scene), "--out", str(run_dir), "--quiet"])
@@ -70,9 +64,8 @@ def test_full_disk_stops_the_run_keeps_frames_and_leaves_no_partial_file(tmp_pat
         assert names == [f"{i:06d}.npz" for i in range(len(cache))]
 
 
-def test_unwritable_output_is_reported_before_simulating(tmp_path, capsys):
-    scene = tmp_path / "scene.toml"
-    scene.write_text(SCENE)
+def test_unwritable_output_is_reported_before_simulating(tmp_path, capsys, write_scene):
+    scene = write_scene(SCENE)
     blocker = tmp_path / "afile"
     blocker.write_text("not a folder")
     rc = main(["run", str(scene), "--out", str(blocker / "run"), "--quiet"])

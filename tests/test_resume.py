@@ -16,33 +16,29 @@ from coffeesim.cli import main
 from coffeesim.scene import loads_scene
 from coffeesim.sim.cache import OutputError, open_cache
 from coffeesim.sim.simulation import Simulation
-
-SCENE = """
-[simulation]
-solver = "{solver}"
-particle_spacing = 0.02
-duration = {duration}
-fps = 20
-seed = 3
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.3, 0.2, 0.1]
-[table]
-enabled = false
-[[spawn]]
-distribution = "random"
-center = [0.05, 0.08, 0.05]
-size = [0.1, 0.16, 0.1]
-"""
+from scenes import SOLVERS, frame_bytes, scene_toml, tank_toml
 
 
-def frame_bytes(run_dir):
-    return [p.read_bytes() for p in sorted((run_dir / "frames").glob("*.npz"))]
+def seeded_tank(solver: str, duration: float, spacing: float = 0.02) -> str:
+    """A 10 x 16 x 10 cm block of water, randomly placed (seed 3) at spacing (m), standing in
+    the corner of a 30 x 20 x 10 cm tank, run for duration (s) at 20 frames per second."""
+    return tank_toml(
+        (0.3, 0.2, 0.1),
+        (0.1, 0.16, 0.1),
+        simulation={
+            "solver": solver,
+            "particle_spacing": spacing,
+            "duration": duration,
+            "fps": 20,
+            "seed": 3,
+        },
+        spawn={"distribution": "random"},
+    )
 
 
-@pytest.mark.parametrize("solver", ["dfsph", "wcsph", "classic"])
+@pytest.mark.parametrize("solver", SOLVERS)
 def test_resume_equals_uninterrupted(solver, tmp_path):
-    scene = loads_scene(SCENE.format(solver=solver, duration=0.5))
+    scene = loads_scene(seeded_tank(solver, 0.5))
     Simulation(scene).run(tmp_path / "whole")
 
     stopped = Simulation(scene)
@@ -59,7 +55,7 @@ def test_resume_equals_uninterrupted(solver, tmp_path):
 
 
 def test_checkpoint_is_exact_and_frames_stay_small_enough(tmp_path):
-    scene = loads_scene(SCENE.format(solver="dfsph", duration=0.1))
+    scene = loads_scene(seeded_tank("dfsph", 0.1))
     sim = Simulation(scene)
     sim.run(tmp_path / "run")
     cache = open_cache(tmp_path / "run")
@@ -73,7 +69,7 @@ def test_checkpoint_is_exact_and_frames_stay_small_enough(tmp_path):
 
 
 def test_resume_after_frames_were_lost_and_of_a_finished_run(tmp_path):
-    scene = loads_scene(SCENE.format(solver="dfsph", duration=0.3))
+    scene = loads_scene(seeded_tank("dfsph", 0.3))
     Simulation(scene).run(tmp_path / "whole")
     Simulation(scene).run(tmp_path / "cut")
     for p in sorted((tmp_path / "cut" / "frames").glob("*.npz"))[4:]:
@@ -88,27 +84,25 @@ def test_resume_after_frames_were_lost_and_of_a_finished_run(tmp_path):
 
 
 def test_resume_refuses_a_different_scene(tmp_path):
-    Simulation(loads_scene(SCENE.format(solver="dfsph", duration=0.1))).run(tmp_path / "run")
-    other = loads_scene(SCENE.format(solver="dfsph", duration=0.2))
+    Simulation(loads_scene(seeded_tank("dfsph", 0.1))).run(tmp_path / "run")
+    other = loads_scene(seeded_tank("dfsph", 0.2))
     with pytest.raises(OutputError, match="different scene"):
         Simulation(other).run(tmp_path / "run", resume=True)
 
 
-def test_cli_resume_errors(tmp_path, capsys):
+def test_cli_resume_errors(tmp_path, capsys, write_scene):
     assert main(["run", "--resume", str(tmp_path / "nothing"), "--quiet"]) == 2
     assert "scene.toml" in capsys.readouterr().err
-    scene = tmp_path / "s.toml"
-    scene.write_text(SCENE.format(solver="dfsph", duration=0.1))
+    scene = write_scene(seeded_tank("dfsph", 0.1), "s.toml")
     assert main(["run", str(scene), "--resume", str(tmp_path / "x"), "--quiet"]) == 2
     assert "--resume takes the run folder alone" in capsys.readouterr().err
 
 
-def test_kill_9_leaves_loadable_frames_and_resume_completes_identically(tmp_path):
+def test_kill_9_leaves_loadable_frames_and_resume_completes_identically(tmp_path, write_scene):
     """SIGKILL at several moments of a run (seeded, so reproducible): every frame on disk loads,
     and resuming with the CLI gives the uninterrupted run's frames byte for byte."""
-    text = SCENE.format(solver="dfsph", duration=1.0).replace("0.02", "0.01")
-    scene_file = tmp_path / "scene.toml"
-    scene_file.write_text(text)
+    text = seeded_tank("dfsph", 1.0, spacing=0.01)
+    scene_file = write_scene(text)
     Simulation(loads_scene(text)).run(tmp_path / "whole")
     whole = frame_bytes(tmp_path / "whole")
 
@@ -140,7 +134,7 @@ def test_kill_9_leaves_loadable_frames_and_resume_completes_identically(tmp_path
 def test_resume_from_a_frame_without_a_complete_checkpoint_is_a_clear_error(tmp_path):
     import zipfile
 
-    scene = loads_scene(SCENE.format(solver="dfsph", duration=0.1))
+    scene = loads_scene(seeded_tank("dfsph", 0.1))
     Simulation(scene).run(tmp_path / "run")
     last = sorted((tmp_path / "run" / "frames").glob("*.npz"))[-1]
     with zipfile.ZipFile(last) as zf:
@@ -152,20 +146,11 @@ def test_resume_from_a_frame_without_a_complete_checkpoint_is_a_clear_error(tmp_
         Simulation(scene).run(tmp_path / "run", resume=True)
 
 
-POUR_SCENE = """
-[simulation]
-particle_spacing = 0.004
-duration = 0.4
-fps = 20
-[cup]
-model = "mug"
-position = [0.0, 0.0, 0.0]
-[[pour]]
-position = [0.0, 0.13, 0.0]
-diameter = 0.01
-flow_rate = 2.0e-5
-start = 0.05
-"""
+POUR_SCENE = scene_toml(
+    simulation={"particle_spacing": 0.004, "duration": 0.4, "fps": 20},
+    cup={"model": "mug", "position": [0.0, 0.0, 0.0]},
+    pour=[{"position": [0.0, 0.13, 0.0], "diameter": 0.01, "flow_rate": 2.0e-5, "start": 0.05}],
+)
 
 
 def test_resume_with_a_pour_equals_uninterrupted(tmp_path):
