@@ -53,6 +53,23 @@ def tank_toml(tank_max, block, center=None, /, *, tank_min=ORIGIN, table=False, 
     return scene_toml(**first, tank=tank_table, **table_off, spawn=[spawn], **tables)
 
 
+def small_still_tank(
+    solver: str, spacing: float, surface_tension: float | None = 0.0, **simulation
+) -> str:
+    """A 4.8 cm cube of water at rest, at spacing (m), standing in the corner of an open
+    4.8 x 9.6 x 4.8 cm tank with the table off: a small version of issue 16's still tank
+    for the benchmarks that compare solvers on it. Surface tension [N/m] 0 by default (None:
+    the preset's); further [simulation] keys (duration in s) as keywords."""
+    water = {"preset": "water", "surface_tension": surface_tension}
+    return tank_toml(
+        (0.048, 0.096, 0.048),
+        (0.048, 0.048, 0.048),
+        simulation={"solver": solver, "particle_spacing": spacing, **simulation},
+        liquid={k: v for k, v in water.items() if v is not None},
+        tank={"open_top": True},
+    )
+
+
 def frame_bytes(run_dir: Path) -> list[bytes]:
     """The bytes of each frame file a run wrote into run_dir/frames, in frame order."""
     return [p.read_bytes() for p in sorted((run_dir / "frames").glob("*.npz"))]

@@ -10,24 +10,9 @@ import numpy as np
 from benchmark_scripts import load_benchmark
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
+from scenes import small_still_tank
 
-TANK = """
-[simulation]
-solver = "dfsph"
-particle_spacing = 0.008
-duration = 0.04
-[liquid]
-preset = "water"
-surface_tension = 0.0
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.048, 0.096, 0.048]
-[table]
-enabled = false
-[[spawn]]
-center = [0.024, 0.024, 0.024]
-size = [0.048, 0.048, 0.048]
-"""
+TANK = small_still_tank("dfsph", 0.008, duration=0.04)
 
 
 def _bench():
@@ -51,9 +36,8 @@ def test_splishsplashs_fluid_block_fills_our_lattice_particle_for_particle():
     assert np.abs(ours - theirs).max() < 1e-12
 
 
-def test_our_side_reports_speeds_climb_and_what_left_the_tank(tmp_path, capsys):
-    scene = tmp_path / "tank.toml"
-    scene.write_text(TANK)
+def test_our_side_reports_speeds_climb_and_what_left_the_tank(capsys, write_scene):
+    scene = write_scene(TANK, "tank.toml")
     bench = _bench()
     code = bench.main([str(scene), "--worker", "ours", "--interval", "0.02"])
     assert code == 0
@@ -69,20 +53,18 @@ def test_our_side_reports_speeds_climb_and_what_left_the_tank(tmp_path, capsys):
     assert "t = 0.04 s" in out and "climbed > 1 spacing" in out and "0 of 216" in out
 
 
-def test_it_refuses_what_it_cannot_compare_with_one_line(tmp_path, capsys):
+def test_it_refuses_what_it_cannot_compare_with_one_line(tmp_path, capsys, write_scene):
     bench = _bench()
     assert bench.main([str(tmp_path / "none.toml")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and "none.toml" in err and "Traceback" not in err
-    scene = tmp_path / "cup.toml"
-    scene.write_text(TANK.replace('solver = "dfsph"', 'solver = "wcsph"').replace(
-        "surface_tension = 0.0", ""
-    ))  # fmt: skip
+    scene = write_scene(
+        small_still_tank("wcsph", 0.008, surface_tension=None, duration=0.04), "cup.toml"
+    )
     assert bench.main([str(scene)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert "solver" in err and "surface_tension" in err
-    tank = tmp_path / "tank.toml"
-    tank.write_text(TANK)
+    tank = write_scene(TANK, "tank.toml")
     assert bench.main([str(tank), "--interval", "0"]) == 2
     assert "--interval" in capsys.readouterr().err

@@ -5,24 +5,7 @@ import pytest
 from benchmark_scripts import load_benchmark
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
-
-SCENE = """
-[simulation]
-solver = "{solver}"
-particle_spacing = 0.004
-[liquid]
-preset = "water"
-surface_tension = 0.0
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.048, 0.096, 0.048]
-open_top = true
-[table]
-enabled = false
-[[spawn]]
-center = [0.024, 0.024, 0.024]
-size = [0.048, 0.048, 0.048]
-"""
+from scenes import small_still_tank
 
 
 def _benchmark():
@@ -33,16 +16,15 @@ def test_a_hydrostatic_pressure_holds_the_lattice_up_with_g_and_compresses_nothi
     """Deep inside a lattice the SPH pressure force of p = rho0 g depth is uniform, equal to g
     within 2.5 % (the cubic spline's lattice sum at h = 2 spacings gives 10.01 m/s^2), and the
     uniform push changes no density (below 1e-12 of rho0 in a 1 ms step)."""
-    sim = Simulation(loads_scene(SCENE.format(solver="dfsph")))
+    sim = Simulation(loads_scene(small_still_tank("dfsph", 0.004)))
     a_y, spread, drho = _benchmark().blind_modes(sim, 1e-3)["hydrostatic rho0 g depth"]
     assert a_y == pytest.approx(9.81, rel=0.025)
     assert spread < 1e-6 * 9.81
     assert drho < 1e-12
 
 
-def test_the_benchmark_prints_both_measurements(tmp_path, capsys):
-    scene = tmp_path / "tank.toml"
-    scene.write_text(SCENE.format(solver="dfsph"))
+def test_the_benchmark_prints_both_measurements(capsys, write_scene):
+    scene = write_scene(small_still_tank("dfsph", 0.004), "tank.toml")
     assert _benchmark().main([str(scene), "--tolerance", "1e-5", "--max-iterations", "200"]) == 0
     out = capsys.readouterr().out
     assert "blind modes" in out and "sign flipped per layer" in out
@@ -50,13 +32,12 @@ def test_the_benchmark_prints_both_measurements(tmp_path, capsys):
     assert "odd-even" in out
 
 
-def test_the_benchmark_refuses_a_missing_scene_and_other_solvers(tmp_path, capsys):
+def test_the_benchmark_refuses_a_missing_scene_and_other_solvers(tmp_path, capsys, write_scene):
     bench = _benchmark()
     assert bench.main([str(tmp_path / "none.toml")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and "none.toml" in err and "Traceback" not in err
-    scene = tmp_path / "wcsph.toml"
-    scene.write_text(SCENE.format(solver="wcsph"))
+    scene = write_scene(small_still_tank("wcsph", 0.004), "wcsph.toml")
     assert bench.main([str(scene)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and "solver" in err and len(err.strip().splitlines()) == 1
