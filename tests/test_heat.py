@@ -15,6 +15,7 @@ from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.liquid_properties import viscosity_at, water_density, water_viscosity
 from periodic_lattice import SPACING, PeriodicSlab
+from scenes import scene_toml, tank_toml
 
 erf = np.vectorize(math.erf)
 
@@ -167,25 +168,15 @@ def test_scene_keys_of_heat():
 
 def test_hot_espresso_in_a_tank_cools_into_the_walls_and_the_frames(tmp_path):
     scene = loads_scene(
-        """
-        [simulation]
-        particle_spacing = 0.004
-        duration = 0.2
-        fps = 10
-        [liquid]
-        preset = "espresso"
-        temperature = 90.0
-        [tank]
-        min = [-0.02, 0.0, -0.02]
-        max = [0.02, 0.06, 0.02]
-        [table]
-        enabled = false
-        [[spawn]]
-        center = [0.0, 0.01, 0.0]
-        size = [0.036, 0.02, 0.036]
-        [physics]
-        wall_heat_transfer = 2000.0
-        """
+        tank_toml(
+            (0.02, 0.06, 0.02),
+            (0.036, 0.02, 0.036),
+            (0.0, 0.01, 0.0),
+            tank_min=(-0.02, 0.0, -0.02),
+            simulation={"particle_spacing": 0.004, "duration": 0.2, "fps": 10},
+            liquid={"preset": "espresso", "temperature": 90.0},
+            physics={"wall_heat_transfer": 2000.0},
+        )
     )
     sim = Simulation(scene)
     q0 = heat_content(sim)
@@ -204,26 +195,22 @@ def test_hot_espresso_in_a_tank_cools_into_the_walls_and_the_frames(tmp_path):
     np.testing.assert_array_equal(frame.extra["temperature"], st["temperature"][order].astype("f4"))
 
 
-MUG = """
-[simulation]
-particle_spacing = 0.006
-[liquid]
-preset = "coffee"
-temperature = 80.0
-[machine]
-model = "none"
-[cup]
-model = "mug"
-position = [0.0, 0.0, 0.0]
-fill = {fill}
-temperature = 20.0
-[physics]
-air_heat_transfer = {air}
-"""
+def mug_scene(air: float, fill: float, **simulation) -> str:
+    """Coffee at 80 °C, at 6 mm spacing, filling the built-in mug (at 20 °C, standing at the
+    origin, no machine) to fill of its capacity; air the heat-transfer coefficient to the air
+    in W/(m^2 K); further [simulation] keys (duration in s, fps) as keywords."""
+    return scene_toml(
+        simulation={"particle_spacing": 0.006, **simulation},
+        liquid={"preset": "coffee", "temperature": 80.0},
+        machine={"model": "none"},
+        cup={"model": "mug", "position": [0.0, 0.0, 0.0], "fill": fill, "temperature": 20.0},
+        physics={"air_heat_transfer": air},
+    )
 
 
 def mug(air: float, fill: float = 0.5) -> Simulation:
-    sim = Simulation(loads_scene(MUG.format(air=air, fill=fill)))
+    """The mug of mug_scene as a simulation, its densities computed."""
+    sim = Simulation(loads_scene(mug_scene(air, fill)))
     sim.solver.compute_density(sim.state)
     return sim
 
@@ -279,11 +266,7 @@ def test_a_warm_empty_mug_cools_in_the_air_at_the_set_rate():
 
 
 def test_the_cup_temperature_travels_in_the_checkpoint(tmp_path):
-    scene = loads_scene(
-        MUG.format(air=10.0, fill=0.2).replace(
-            "[simulation]", "[simulation]\nduration = 0.1\nfps = 20"
-        )
-    )
+    scene = loads_scene(mug_scene(10.0, 0.2, duration=0.1, fps=20))
     whole = Simulation(scene)
     whole.run(tmp_path / "whole")
     parts = Simulation(scene)

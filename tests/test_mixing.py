@@ -16,6 +16,7 @@ from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.mixing_cleary1999 import LiquidMix, liquid_array_names
 from periodic_lattice import SPACING, PeriodicSlab
+from scenes import frame_bytes, tank_toml
 
 MILK = LiquidSettings(preset="milk").resolve()
 ESPRESSO = LiquidSettings(preset="espresso").resolve()
@@ -135,29 +136,33 @@ def test_one_liquid_scene_carries_no_mixing_fields():
     assert not any(k.startswith("fraction") or k == "temperature" for k in sim.frame_arrays())
 
 
-POUR_SCENE = """
-[simulation]
-particle_spacing = 0.004
-duration = 0.25
-fps = 20
-[liquid]
-preset = "espresso"
-[tank]
-min = [-0.03, 0.0, -0.03]
-max = [0.03, 0.1, 0.03]
-[table]
-enabled = false
-[[spawn]]
-center = [0.0, 0.012, 0.0]
-size = [0.056, 0.024, 0.056]
-[[pour]]
-position = [0.0, 0.06, 0.0]
-diameter = 0.012
-flow_rate = 3e-5
-liquid = "milk"
-[physics]
-mixing_diffusivity = 1e-4
-"""
+def milk_into_espresso(duration: float = 0.25, **milk) -> str:
+    """Espresso 2.4 cm deep, at 4 mm spacing, in a 6 x 10 x 6 cm tank centred on the origin,
+    and milk poured into it from 6 cm up through a 12 mm nozzle at 3e-5 m^3/s, for duration
+    (s) at 20 frames per second; the mixing diffusivity raised to 1e-4 m^2/s so that the
+    liquids mix within the run. Further keys of the milk's [[pour]] (temperature in °C) as
+    keywords."""
+    return tank_toml(
+        (0.03, 0.1, 0.03),
+        (0.056, 0.024, 0.056),
+        (0.0, 0.012, 0.0),
+        tank_min=(-0.03, 0.0, -0.03),
+        simulation={"particle_spacing": 0.004, "duration": duration, "fps": 20},
+        liquid={"preset": "espresso"},
+        pour=[
+            {
+                "position": [0.0, 0.06, 0.0],
+                "diameter": 0.012,
+                "flow_rate": 3e-5,
+                "liquid": "milk",
+                **milk,
+            }
+        ],
+        physics={"mixing_diffusivity": 1e-4},
+    )
+
+
+POUR_SCENE = milk_into_espresso()
 
 
 def test_milk_poured_into_espresso_carries_conserved_fractions_into_the_frames(tmp_path):
@@ -202,11 +207,7 @@ def test_a_mixing_and_heat_run_resumes_byte_identically(tmp_path):
     for name in ("fractions", "temperature", "rest_density", "viscosity", "mass", "color"):
         assert f"p_{name}" in state  # every particle field travels in the checkpoint
     assert Simulation(scene).run(tmp_path / "parts", resume=True).status == "finished"
-
-    def frames(d):
-        return [p.read_bytes() for p in sorted((d / "frames").glob("*.npz"))]
-
-    assert frames(tmp_path / "parts") == frames(tmp_path / "whole")
+    assert frame_bytes(tmp_path / "parts") == frame_bytes(tmp_path / "whole")
 
 
 def test_mix_and_temperature_reach_the_exports(tmp_path):
@@ -217,8 +218,7 @@ def test_mix_and_temperature_reach_the_exports(tmp_path):
 
     from coffeesim.export.driver import export_run
 
-    text = POUR_SCENE.replace("duration = 0.25", "duration = 0.1")
-    scene = loads_scene(text.replace('liquid = "milk"', 'liquid = "milk"\ntemperature = 60.0'))
+    scene = loads_scene(milk_into_espresso(0.1, temperature=60.0))
     assert scene.mixing_on and scene.heat_on
     Simulation(scene).run(tmp_path / "run")
     export_run(tmp_path / "run", tmp_path / "export", ["ply", "vtk"])
@@ -236,37 +236,24 @@ def test_mix_and_temperature_reach_the_exports(tmp_path):
 
 # --- Density contrast (Solenthaler & Pajarola 2008 number-density form) ---------------------
 
-CONTRAST_TANK = """
-[simulation]
-particle_spacing = 0.008
-max_time_step = 0.001
-duration = 1.0
-[liquid]
-preset = "water"
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.08, 0.2, 0.08]
-[table]
-enabled = false
-[[spawn]]
-center = [0.04, 0.08, 0.04]
-size = [0.08, 0.16, 0.08]
-[[pour]]  # only brings the second liquid into the scene: it starts after the test's time
-position = [0.04, 0.19, 0.04]
-diameter = 0.01
-start = 0.9
-liquid = {{ preset = "water", density = {density}, viscosity = 0.001 }}
-[physics]
-mixing = true
-"""
-
 
 def contrast_tank(density: float, select) -> tuple[Simulation, np.ndarray]:
-    """A tank of water whose particles where select(x) is true are made of a second
-    liquid of the given density [kg/m^3] (with that liquid's particle mass); returns
-    the simulation and those particles' ids. The fractions diffuse at the molecular default,
-    which moves nothing in a second."""
-    sim = Simulation(loads_scene(CONTRAST_TANK.format(density=density)))
+    """A tank of water (a block 8 x 16 x 8 cm at 8 mm spacing, standing in a tank 8 x 20 x 8
+    cm) whose particles where select(x) is true are made of a second liquid of the given
+    density [kg/m^3] (with that liquid's particle mass); returns the simulation and those
+    particles' ids. The fractions diffuse at the molecular default, which moves nothing in a
+    second."""
+    second = {"preset": "water", "density": density, "viscosity": 0.001}
+    text = tank_toml(
+        (0.08, 0.2, 0.08),
+        (0.08, 0.16, 0.08),
+        simulation={"particle_spacing": 0.008, "max_time_step": 0.001, "duration": 1.0},
+        liquid={"preset": "water"},
+        # only brings the second liquid into the scene: it starts after the test's time
+        pour=[{"position": [0.04, 0.19, 0.04], "diameter": 0.01, "start": 0.9, "liquid": second}],
+        physics={"mixing": True},
+    )
+    sim = Simulation(loads_scene(text))
     st = sim.state
     chosen = select(st["x"])
     st["fractions"][chosen] = sim.mix.pure(1, int(chosen.sum()))

@@ -12,6 +12,7 @@ from coffeesim.scene.io import default_scene
 from coffeesim.sim.simulation import BlowUpError, Simulation
 from coffeesim.sph.boundary_akinci2012 import wall_offset
 from coffeesim.sph.safety_net import SafetyNet
+from scenes import tank_toml
 
 S = 0.01
 
@@ -66,22 +67,18 @@ def test_random_fast_particles_never_leave_a_closed_tank():
 
 
 def sliding_block(friction: float) -> float:
-    sim = Simulation(loads_scene(f"""
-[simulation]
-particle_spacing = {S}
-[liquid]
-viscosity = 1.0
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.6, 0.2, 0.1]
-friction = {friction}
-[table]
-enabled = false
-[[spawn]]
-center = [0.1, 0.02, 0.05]
-size = [0.1, 0.04, 0.1]
-velocity = [1.0, 0.0, 0.0]
-"""))  # fmt: skip
+    """A 10 x 4 x 10 cm block of a viscous liquid (1 Pa s) sliding at 1 m/s along the floor of
+    a 60 x 20 x 10 cm tank whose walls have the given friction; its mean speed after 0.1 s."""
+    scene = tank_toml(
+        (0.6, 0.2, 0.1),
+        (0.1, 0.04, 0.1),
+        (0.1, 0.02, 0.05),
+        simulation={"particle_spacing": S},
+        liquid={"viscosity": 1.0},
+        tank={"friction": friction},
+        spawn={"velocity": [1.0, 0.0, 0.0]},
+    )
+    sim = Simulation(loads_scene(scene))
     while sim.time < 0.1:
         sim.step(0.1 - sim.time)
     return float(sim.state["v"][:, 0].mean())
@@ -95,19 +92,13 @@ def test_wall_friction_slows_a_viscous_block_sliding_on_the_floor():
 
 
 def test_wcsph_time_step_is_limited_by_the_speed_of_sound(tmp_path):
-    sim = Simulation(loads_scene(f"""
-[simulation]
-solver = "wcsph"
-particle_spacing = {S}
-duration = 0.05
-fps = 20
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.2, 0.1]
-[[spawn]]
-center = [0.05, 0.05, 0.05]
-size = [0.1, 0.1, 0.1]
-"""))  # fmt: skip
+    scene = tank_toml(
+        (0.1, 0.2, 0.1),
+        (0.1, 0.1, 0.1),
+        table=True,
+        simulation={"solver": "wcsph", "particle_spacing": S, "duration": 0.05, "fps": 20},
+    )
+    sim = Simulation(loads_scene(scene))
     summary = sim.run(tmp_path / "run")
     limits = summary.time_step_limits
     assert max(limits, key=limits.get) == "sound"
@@ -194,20 +185,20 @@ size = [0.1, 0.1, 0.1]
 
 
 def test_runaway_density_stops_the_run_and_says_what_to_change(tmp_path):
-    scene = loads_scene(f"""
-[simulation]
-solver = "classic"
-stiffness = 0.05
-particle_spacing = {S}
-duration = 1.0
-fps = 20
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.3, 0.1]
-[[spawn]]
-center = [0.05, 0.1, 0.05]
-size = [0.1, 0.2, 0.1]
-""")  # fmt: skip
+    scene = loads_scene(
+        tank_toml(
+            (0.1, 0.3, 0.1),
+            (0.1, 0.2, 0.1),
+            table=True,
+            simulation={
+                "solver": "classic",
+                "stiffness": 0.05,
+                "particle_spacing": S,
+                "duration": 1.0,
+                "fps": 20,
+            },
+        )
+    )
     with pytest.raises(BlowUpError, match="density error ran away") as err:
         Simulation(scene).run(tmp_path / "run")
     assert "larger [simulation] stiffness" in str(err.value)
