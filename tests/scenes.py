@@ -70,6 +70,17 @@ def small_still_tank(
     )
 
 
+def half_full_espresso_cup(spacing: float, duration: float, **simulation) -> str:
+    """The built-in espresso cup standing at the origin, filled with espresso to half its
+    capacity at spacing (m), run for duration (s) at 10 frames per second; further
+    [simulation] keys (``solver``) as keywords."""
+    return scene_toml(
+        simulation={**simulation, "particle_spacing": spacing, "duration": duration, "fps": 10},
+        liquid={"preset": "espresso"},
+        cup={"model": "espresso-cup", "position": list(ORIGIN), "fill": 0.5},
+    )
+
+
 def frame_bytes(run_dir: Path) -> list[bytes]:
     """The bytes of each frame file a run wrote into run_dir/frames, in frame order."""
     return [p.read_bytes() for p in sorted((run_dir / "frames").glob("*.npz"))]

@@ -20,6 +20,7 @@ from coffeesim.geometry.sampling import box_lattice, cavity_lattice
 from coffeesim.scene import loads_scene
 from coffeesim.sim.cache import SceneObject, open_cache
 from coffeesim.sim.simulation import Simulation
+from scenes import half_full_espresso_cup
 
 S = 0.002  # m, particle spacing of the synthetic cases
 
@@ -95,20 +96,7 @@ CUP_S = 0.003  # m: 1,309 particles, settled in about a second of compute
 def settled_cup(tmp_path_factory):
     """The espresso cup filled to half its capacity, settled for 0.3 s (the scene of
     tests/test_world.py's half-full-cup test): (last frame's positions, run's objects)."""
-    scene = loads_scene(
-        f"""
-        [simulation]
-        particle_spacing = {CUP_S}
-        duration = 0.3
-        fps = 10
-        [liquid]
-        preset = "espresso"
-        [cup]
-        model = "espresso-cup"
-        position = [0.0, 0.0, 0.0]
-        fill = 0.5
-        """
-    )
+    scene = loads_scene(half_full_espresso_cup(CUP_S, 0.3))
     out = tmp_path_factory.mktemp("settled") / "run"
     # One thread: on the shared 2-core machine, numba's two spinning threads next to other
     # jobs made this 2 s run take 30 s (measured); one thread is steady.

@@ -13,6 +13,7 @@ from coffeesim.geometry.machines import builtin_machine
 from coffeesim.scene import default_scene, loads_scene
 from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation, SimulationError
+from scenes import SOLVERS, half_full_espresso_cup
 
 SPACING = 0.003
 
@@ -157,24 +158,12 @@ def test_builtin_cups_fit_their_machines():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("solver", ["dfsph", "wcsph", "classic"])
+@pytest.mark.parametrize("solver", SOLVERS)
 def test_cup_half_full_keeps_its_liquid(solver, tmp_path):
     """An espresso cup filled to half its capacity keeps all of it: after settling no particle
     is outside the cup or inside its wall."""
     s = SPACING
-    text = f"""
-    [simulation]
-    solver = "{solver}"
-    particle_spacing = {s}
-    duration = 0.5
-    fps = 10
-    [liquid]
-    preset = "espresso"
-    [cup]
-    model = "espresso-cup"
-    position = [0.0, 0.0, 0.0]
-    fill = 0.5
-    """
+    text = half_full_espresso_cup(s, 0.5, solver=solver)
     sim = Simulation(loads_scene(text))
     assert sim.warnings == []
     n = len(sim.state)
