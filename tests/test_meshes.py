@@ -102,6 +102,20 @@ def test_glb_scene_is_merged_in_world_coordinates(tmp_path):
     assert m.bounds == pytest.approx(np.array([[-0.05, -0.05, -0.05], [0.55, 0.05, 0.05]]))
 
 
+# kind -> (file name, its contents) for the bad model files that are plain text or bytes
+BAD_FILE_CONTENTS = {
+    "garbage": ("garbage.obj", "this is not a mesh\n{[(\x01\x02 at all\n"),
+    "empty": ("empty.stl", b""),
+    "txt": ("model.txt", "v 0 0 0\n"),
+    "nan": (
+        "nan.obj",
+        "v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n",
+    ),
+    "degenerate": ("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"),
+    "binary-garbage": ("noise.glb", bytes(range(256)) * 4),
+}
+
+
 def _write_bad(tmp_path, kind):
     if kind == "missing":
         return tmp_path / "nothere.obj"
@@ -109,37 +123,17 @@ def _write_bad(tmp_path, kind):
         path = tmp_path / "folder.obj"
         path.mkdir()
         return path
-    if kind == "garbage":
-        path = tmp_path / "garbage.obj"
-        path.write_text("this is not a mesh\n{[(\x01\x02 at all\n")
-        return path
-    if kind == "empty":
-        path = tmp_path / "empty.stl"
-        path.write_bytes(b"")
-        return path
-    if kind == "txt":
-        path = tmp_path / "model.txt"
-        path.write_text("v 0 0 0\n")
-        return path
     if kind == "pointcloud":
         path = tmp_path / "points.ply"
         trimesh.PointCloud(np.random.default_rng(0).random((20, 3))).export(path)
         return path
-    if kind == "nan":
-        path = tmp_path / "nan.obj"
-        path.write_text(
-            "v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"
-        )
-        return path
-    if kind == "degenerate":
-        path = tmp_path / "flat.obj"
-        path.write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n")
-        return path
-    if kind == "binary-garbage":
-        path = tmp_path / "noise.glb"
-        path.write_bytes(bytes(range(256)) * 4)
-        return path
-    raise AssertionError(kind)
+    name, contents = BAD_FILE_CONTENTS[kind]
+    path = tmp_path / name
+    if isinstance(contents, bytes):
+        path.write_bytes(contents)
+    else:
+        path.write_text(contents)
+    return path
 
 
 @pytest.mark.parametrize(
