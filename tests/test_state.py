@@ -6,21 +6,13 @@ import numpy as np
 from coffeesim.scene import loads_scene
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.state import ParticleState
+from scenes import tank_toml
 
-TANK = """
-[simulation]
-particle_spacing = 0.01
-[liquid]
-preset = "water"
-[tank]
-min = [0.0, 0.0, 0.0]
-max = [0.1, 0.1, 0.1]
-[table]
-enabled = false
-[[spawn]]
-center = [0.05, 0.03, 0.05]
-size = [0.1, 0.06, 0.1]
-"""
+TANK = tank_toml(
+    (0.1, 0.1, 0.1), (0.1, 0.06, 0.1),
+    simulation={"particle_spacing": 0.01}, liquid={"preset": "water"},
+)  # fmt: skip
+"""10 x 10 x 10 cm tank, 6 cm of water at 1 cm spacing."""
 
 
 def small_state(n=4, first_id=0):
@@ -28,9 +20,8 @@ def small_state(n=4, first_id=0):
     return ParticleState(x=x, v=np.zeros((n, 3)), id=np.arange(first_id, first_id + n))
 
 
-def test_every_change_of_the_particles_gives_a_new_version_and_fields_move_together():
+def test_fields_move_together_and_no_two_states_share_a_version():
     st = small_state()
-    seen = {st.version}
     st.reorder(np.array([3, 2, 1, 0]))
     assert list(st["id"]) == [3, 2, 1, 0] and st["x"][0, 0] == 9.0
     st.keep(st["id"] != 2)
@@ -38,9 +29,7 @@ def test_every_change_of_the_particles_gives_a_new_version_and_fields_move_toget
     st.place(st["id"] == 10, np.full(3, -1.0), np.ones(3))
     assert list(st["id"]) == [3, 1, 0, 10, 11]
     assert (st["x"][3] == -1.0).all() and (st["v"][3] == 1.0).all() and (st["v"][4] == 0).all()
-    assert st.version not in seen
-    seen.add(st.version)
-    assert small_state().version not in seen  # no two states share one
+    assert small_state().version != st.version
 
 
 def test_a_state_version_is_new_after_each_of_reorder_keep_append_and_place():
