@@ -32,6 +32,7 @@ from coffeesim.scene import (
     scene_json_schema,
     scene_to_toml,
 )
+from coffeesim.scene.io import error_loc, expectation, limit_words
 from coffeesim.scene.model import RoastName, is_contained_path
 from coffeesim.scene.presets import ROAST_LEVELS, UnknownPresetError
 
@@ -410,13 +411,13 @@ BAD_SCENES = [
         "negative spacing",
         "# comment\n\n[simulation]\nfps = 30\n\n\nparticle_spacing = -0.1\n",
         7,
-        ["[simulation] particle_spacing: must be greater than 0 (got -0.1)"],
+        ["[simulation] particle_spacing: must be more than 0 (got -0.1)"],
     ),
     (
         "zero spacing",
         "[simulation]\nparticle_spacing = 0\n",
         2,
-        ["particle_spacing: must be greater than 0 (got 0)"],
+        ["particle_spacing: must be more than 0 (got 0)"],
     ),
     (
         "unknown solver",
@@ -557,9 +558,26 @@ def test_several_problems_are_all_reported_in_file_order():
         loads_scene("[simulation]\nfps = 0\nduration = -1\n", source="scene.toml")
     assert info.value.problems == (
         "scene.toml:2: [simulation] fps: must be at least 1 (got 0)",
-        "scene.toml:3: [simulation] duration: must be greater than 0 (got -1)",
+        "scene.toml:3: [simulation] duration: must be more than 0 (got -1)",
     )
     assert str(info.value) == "; ".join(info.value.problems)
+
+
+def test_limits_are_worded_alike_in_files_and_in_the_windows_units():
+    assert expectation("greater_than", {"gt": 0.0}, "", scale=1000.0, unit="mm") == (
+        "must be more than 0 mm"
+    )
+    assert expectation("less_than_equal", {"le": 1e-3}, "", scale=1e6, unit="ml/s") == (
+        "must be at most 1000 ml/s"
+    )
+    assert limit_words("ge", 0.0015, 1000.0, "mm") == "at least 1.5 mm"
+    assert expectation("value_error", {}, "Value error, Too hot") == "too hot"
+
+
+def test_a_check_of_several_keys_is_located_at_the_key_it_names():
+    with pytest.raises(ValidationError) as info:
+        Scene.model_validate({"tank": {"min": [0.0, 0.2, 0.0], "max": [0.4, 0.1, 0.1]}})
+    assert error_loc(info.value.errors()[0]) == ("tank", "max")
 
 
 def test_unknown_key_in_a_spawn_block():

@@ -18,7 +18,7 @@ from pydantic import ValidationError
 from PySide6.QtCore import QObject, Signal
 
 from ..scene import Scene, scene_json_schema
-from ..scene.model import FIELD_ERROR
+from ..scene.io import error_loc, expectation, limit_words
 
 Path = tuple[str | int, ...]
 
@@ -42,21 +42,13 @@ class FieldSpec:
     def range_text(self, scale: float = 1.0, unit: str | None = None) -> str:
         """The allowed range in words, in the display unit (value × scale)."""
         u = self.unit if unit is None else unit
-        u = f" {u}" if u else ""
-        parts = []
-        if self.minimum is not None:
-            parts.append(f"at least {_fmt(self.minimum * scale)}{u}")
-        if self.exclusive_minimum is not None:
-            parts.append(f"more than {_fmt(self.exclusive_minimum * scale)}{u}")
-        if self.maximum is not None:
-            parts.append(f"at most {_fmt(self.maximum * scale)}{u}")
-        if self.exclusive_maximum is not None:
-            parts.append(f"less than {_fmt(self.exclusive_maximum * scale)}{u}")
-        return ", ".join(parts)
-
-
-def _fmt(value: float) -> str:
-    return f"{value:.6g}"
+        limits = (
+            ("ge", self.minimum),
+            ("gt", self.exclusive_minimum),
+            ("le", self.maximum),
+            ("lt", self.exclusive_maximum),
+        )
+        return ", ".join(limit_words(b, v, scale, u) for b, v in limits if v is not None)
 
 
 _UNIT = re.compile(r"\bin ((?:[^\s,;()]|·)+?)[.;,]?(?=\s|$)")
@@ -156,20 +148,6 @@ def set_path(data: Any, path: Sequence[str | int], value: Any) -> Any:
     return items
 
 
-_BOUNDS = {
-    "greater_than": ("more than", "gt"),
-    "greater_than_equal": ("at least", "ge"),
-    "less_than": ("less than", "lt"),
-    "less_than_equal": ("at most", "le"),
-}
-_TYPES = {
-    "finite_number": "must be a finite number",
-    "float_type": "must be a number",
-    "int_type": "must be a whole number",
-    "int_from_float": "must be a whole number",
-}
-
-
 @dataclass(frozen=True)
 class Problem:
     """Why the schema refused a change: where (loc, a path into the scene), what kind of
@@ -183,21 +161,11 @@ class Problem:
     @classmethod
     def of(cls, error: ValidationError) -> Problem:
         e = error.errors()[0]
-        ctx = dict(e.get("ctx") or {})
-        loc = tuple(e["loc"])
-        if e["type"] == FIELD_ERROR:
-            loc = (*loc, ctx["field"])
-        return cls(loc, e["type"], ctx, e["msg"])
+        return cls(error_loc(e), e["type"], dict(e.get("ctx") or {}), e["msg"])
 
     def words(self, scale: float = 1.0, unit: str = "") -> str:
         """The problem in words, limits shown in the display unit (SI value × scale)."""
-        if self.kind in _BOUNDS:
-            words, key = _BOUNDS[self.kind]
-            u = f" {unit}" if unit else ""
-            return f"must be {words} {_fmt(float(self.ctx[key]) * scale)}{u}"
-        if self.kind == FIELD_ERROR:
-            return str(self.ctx["message"])
-        return _TYPES.get(self.kind, self.message)
+        return expectation(self.kind, self.ctx, self.message, scale=scale, unit=unit)
 
     def __str__(self) -> str:
         where = ".".join(str(k) for k in self.loc)

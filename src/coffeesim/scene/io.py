@@ -31,6 +31,9 @@ from coffeesim.scene.model import FIELD_ERROR, Scene
 __all__ = [
     "SceneError",
     "default_scene",
+    "error_loc",
+    "expectation",
+    "limit_words",
     "load_scene",
     "loads_scene",
     "save_scene",
@@ -214,10 +217,8 @@ def _problem(
     error: Mapping[str, Any], data: Any, locator: _KeyLocator, source: str
 ) -> tuple[int | None, str]:
     kind = error["type"]
-    loc = list(error["loc"])
+    loc = list(error_loc(error))
     ctx = error.get("ctx") or {}
-    if kind == FIELD_ERROR:
-        loc.append(ctx["field"])
 
     table = loc[0] if loc and isinstance(loc[0], str) else None
     rest = loc[1:]
@@ -292,48 +293,72 @@ def _describe(
         )
         i = components[0]
         component = (names[i] if i < len(names) else f"element {i + 1}") + " "
+    words = expectation(kind, ctx, str(error.get("msg", kind)))
+    if kind in (FIELD_ERROR, "missing"):
+        return words
+    if "input" in error and kind not in ("unknown_preset",):
+        return f"{component}{words} (got {_format_value(error['input'])})"
+    return component + words
+
+
+_BOUND_OF = {
+    "greater_than": "gt",
+    "greater_than_equal": "ge",
+    "less_than": "lt",
+    "less_than_equal": "le",
+}
+_BOUND_WORDS = {"gt": "more than", "ge": "at least", "lt": "less than", "le": "at most"}
+_SIMPLE = {
+    "missing": "required",
+    "float_type": "must be a number",
+    "float_parsing": "must be a number",
+    "finite_number": "must be a finite number",
+    "int_type": "must be a whole number",
+    "int_parsing": "must be a whole number",
+    "int_from_float": "must be a whole number",
+    "bool_type": "must be true or false",
+    "bool_parsing": "must be true or false",
+    "string_type": 'must be a string in quotes, like "text"',
+    "model_type": "must be a table",
+    "model_attributes_type": "must be a table",
+    "dict_type": "must be a table",
+    "tuple_type": "must be a list",
+    "list_type": "must be a list",
+    "string_too_short": "must not be empty",
+}
+
+
+def error_loc(error: Mapping[str, Any]) -> tuple[str | int, ...]:
+    """Where in the scene data a pydantic error is: its loc, with the key a scene check
+    names (a check of several keys reports on its model, naming the key in its context)."""
+    loc = tuple(error["loc"])
+    if error["type"] == FIELD_ERROR:
+        loc = (*loc, (error.get("ctx") or {})["field"])
+    return loc
+
+
+def limit_words(bound: str, value: float, scale: float = 1.0, unit: str = "") -> str:
+    """A schema limit in words: bound is "gt", "ge", "lt" or "le", value the SI limit, shown
+    as value × scale in unit ("gt", 0.0015, 1000, "mm" → "more than 1.5 mm")."""
+    shown = f" {unit}" if unit else ""
+    return f"{_BOUND_WORDS[bound]} {_format_limit(value * scale)}{shown}"
+
+
+def expectation(
+    kind: str, ctx: Mapping[str, Any], message: str, *, scale: float = 1.0, unit: str = ""
+) -> str:
+    """What a refused value must be, in words: kind, ctx and message are a pydantic error's
+    type, ctx and msg; limits are shown as value × scale in unit. Scene files and the window
+    both say it this way ("must be at least 1", "must be a number")."""
     if kind == FIELD_ERROR:
         return str(ctx["message"])
-    if kind == "missing":
-        return "required"
-    expectation = _expectation(kind, error, ctx)
-    if "input" in error and kind not in ("unknown_preset",):
-        return f"{component}{expectation} (got {_format_value(error['input'])})"
-    return component + expectation
-
-
-def _expectation(kind: str, error: Mapping[str, Any], ctx: Mapping[str, Any]) -> str:
-    limits = {
-        "greater_than": ("must be greater than", "gt"),
-        "greater_than_equal": ("must be at least", "ge"),
-        "less_than": ("must be less than", "lt"),
-        "less_than_equal": ("must be at most", "le"),
-    }
-    if kind in limits:
-        words, name = limits[kind]
-        return f"{words} {_format_limit(ctx.get(name))}"
-    simple = {
-        "float_type": "must be a number",
-        "float_parsing": "must be a number",
-        "finite_number": "must be a finite number",
-        "int_type": "must be a whole number",
-        "int_parsing": "must be a whole number",
-        "int_from_float": "must be a whole number",
-        "bool_type": "must be true or false",
-        "bool_parsing": "must be true or false",
-        "string_type": 'must be a string in quotes, like "text"',
-        "model_type": "must be a table",
-        "model_attributes_type": "must be a table",
-        "dict_type": "must be a table",
-        "tuple_type": "must be a list",
-        "list_type": "must be a list",
-        "string_too_short": "must not be empty",
-    }
-    if kind in simple:
-        return simple[kind]
+    if kind in _BOUND_OF:
+        bound = _BOUND_OF[kind]
+        return "must be " + limit_words(bound, float(ctx[bound]), scale, unit)
+    if kind in _SIMPLE:
+        return _SIMPLE[kind]
     if kind == "literal_error":
         return "must be one of " + str(ctx.get("expected", "")).replace("'", '"')
-    message = str(error.get("msg", kind))
     message = message.removeprefix("Value error, ")
     return message[:1].lower() + message[1:]
 
@@ -348,8 +373,11 @@ def _is_vec2(data: Any, error: Mapping[str, Any]) -> bool:
     return isinstance(node, list | tuple) and len(node) == 2
 
 
-def _format_limit(value: Any) -> str:
-    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+def _format_limit(value: float) -> str:
+    # Six figures: a limit shown in another unit (1e-3 m³/s as 1000.0000000000001 ml/s)
+    # reads as the number that was written.
+    value = float(f"{value:.6g}")
+    if value.is_integer() and abs(value) < 1e15:
         return str(int(value))
     return _format_value(value)
 
