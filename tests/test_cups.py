@@ -10,8 +10,13 @@ import numpy as np
 import pytest
 import trimesh
 
-from coffeesim.geometry.cups import CUP_NAMES, builtin_cup, cup_profile
-from coffeesim.geometry.machines import MACHINE_NAMES, NOZZLE_GAP, builtin_machine
+from coffeesim.geometry.cups import CUP_NAMES, builtin_cup, cup_catalogue, cup_profile
+from coffeesim.geometry.machines import (
+    MACHINE_NAMES,
+    MACHINE_TITLES,
+    NOZZLE_GAP,
+    builtin_machine,
+)
 from coffeesim.geometry.meshes import container_capacity, is_closed, transform_matrix
 
 MIN_WALL = 0.0025  # m, thinnest wall the liquid may touch
@@ -119,6 +124,15 @@ def test_mug_handle_is_part_of_the_one_volume():
 def test_unknown_cup_names_the_builtins():
     with pytest.raises(KeyError, match="espresso-cup"):
         builtin_cup("bucket")
+
+
+def test_catalogues_name_each_builtin_model_for_a_picker():
+    catalogue = cup_catalogue()
+    assert [name for name, _, _ in catalogue] == list(CUP_NAMES)
+    for name, title, ml in catalogue:
+        assert title and "\n" not in title
+        assert ml == builtin_cup(name).nominal_ml
+    assert list(MACHINE_TITLES) == list(MACHINE_NAMES)
 
 
 def test_cups_are_cached():

@@ -10,9 +10,11 @@ import trimesh
 from coffeesim.cli import main
 from coffeesim.geometry.cups import builtin_cup
 from coffeesim.geometry.machines import builtin_machine
+from coffeesim.geometry.meshes import place
 from coffeesim.scene import default_scene, loads_scene
 from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation, SimulationError
+from coffeesim.sim.world import build_world, default_cup_position
 from scenes import SOLVERS, half_full_espresso_cup
 
 SPACING = 0.003
@@ -148,6 +150,23 @@ def test_cup_outside_the_tank_is_a_warning():
     """
     sim = Simulation(loads_scene(text))
     assert any("not inside the tank" in w for w in sim.warnings)
+
+
+@pytest.mark.parametrize("machine", ["espresso", "drip", "none"])
+def test_an_unplaced_cup_stands_at_the_default_cup_position(machine):
+    """On the built-in machine's tray or plate, moved with the machine; at the origin with no
+    machine."""
+    scene = loads_scene(
+        f'[machine]\nmodel = "{machine}"\nposition = [0.1, 0.0, 0.0]\n[cup]\nmodel = "mug"\n'
+    )
+    position = default_cup_position(scene)
+    if machine == "none":
+        assert position == (0.0, 0.0, 0.0)
+    else:
+        x, y, z = builtin_machine(machine).cup_position
+        assert position == pytest.approx((x + 0.1, y, z))
+    mug = place(builtin_cup("mug").mesh, 1.0, (0.0, 0.0, 0.0), position)
+    np.testing.assert_array_equal(build_world(scene).cup.mesh.vertices, mug.vertices)
 
 
 def test_builtin_cups_fit_their_machines():

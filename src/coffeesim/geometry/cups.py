@@ -100,6 +100,7 @@ class CupModel:
 
 @dataclass(frozen=True)
 class _Spec:
+    title: str
     description: str
     nominal_ml: float
     shape: CupShape
@@ -108,6 +109,7 @@ class _Spec:
 
 _SPECS: dict[str, _Spec] = {
     "espresso-cup": _Spec(
+        "Espresso cup",
         "Italian espresso cup, 70 ml: porcelain, 5.5 cm inside at the rim, 5.7 cm tall",
         70.0,
         CupShape(
@@ -121,6 +123,7 @@ _SPECS: dict[str, _Spec] = {
         ),
     ),
     "cup": _Spec(
+        "Cup",
         "cappuccino cup, 180 ml: porcelain bowl, 8.4 cm inside at the rim, 6.2 cm tall",
         180.0,
         CupShape(
@@ -134,6 +137,7 @@ _SPECS: dict[str, _Spec] = {
         ),
     ),
     "mug": _Spec(
+        "Mug",
         "ceramic mug, 350 ml: 8 cm across, 9.5 cm tall, with a handle",
         350.0,
         CupShape(
@@ -148,6 +152,7 @@ _SPECS: dict[str, _Spec] = {
         handle=True,
     ),
     "glass": _Spec(
+        "Latte glass",
         "latte macchiato glass, 300 ml: 2.8 mm glass, 11.7 cm tall, heavy base",
         300.0,
         CupShape(
@@ -278,6 +283,12 @@ def _spec(name: str) -> _Spec:
         return _SPECS[name]
     except KeyError:
         raise KeyError(f"unknown cup {name!r}; built-in cups: {', '.join(CUP_NAMES)}") from None
+
+
+def cup_catalogue() -> tuple[tuple[str, str, float], ...]:
+    """The built-in cups as a person picks them, without building their meshes: (name, title,
+    nominal capacity [ml]) in CUP_NAMES order."""
+    return tuple((name, _SPECS[name].title, _SPECS[name].nominal_ml) for name in CUP_NAMES)
 
 
 @functools.cache

@@ -32,6 +32,8 @@ import trimesh
 from .meshes import transform_matrix, union_solids
 
 MACHINE_NAMES: tuple[str, ...] = ("espresso", "drip")
+MACHINE_TITLES: dict[str, str] = {"espresso": "Espresso machine", "drip": "Filter machine"}
+"""What a person calls each built-in machine (the name for a picker), by MACHINE_NAMES."""
 
 NOZZLE_GAP = 0.001
 """Distance [m] from a spout's solid tip down to its nozzle position."""

@@ -85,9 +85,22 @@ def resolve_model_path(model: str, scene: Scene, base_dir: Path) -> Path:
 def build_world(scene: Scene, base_dir: str | Path | None = None) -> World:
     """The cup, machine and nozzles of a scene; WorldError for a model that cannot be used."""
     base = Path(base_dir) if base_dir is not None else Path.cwd()
-    machine, nozzles, platform = _machine(scene, base)
-    cup = _cup(scene, base, platform)
+    machine, nozzles = _machine(scene, base)
+    cup = _cup(scene, base)
     return World(cup, machine, nozzles)
+
+
+def default_cup_position(scene: Scene) -> tuple[float, float, float]:
+    """Where the cup stands when its position is unset [m]: on a built-in machine's tray or
+    plate, under its spouts; at a user's machine's own position; at the origin with no
+    machine."""
+    s = scene.machine
+    if s is None or s.model == "none":
+        return (0.0, 0.0, 0.0)
+    position = s.position if s.position is not None else (0.0, 0.0, 0.0)
+    if s.model in MACHINE_NAMES:
+        return builtin_machine(s.model).transformed(s.scale, s.rotation, position).cup_position
+    return tuple(position)
 
 
 def _user_model(role: str, settings, scene: Scene, base: Path, position, extent):
@@ -103,28 +116,27 @@ def _user_model(role: str, settings, scene: Scene, base: Path, position, extent)
 
 
 def _machine(scene: Scene, base: Path):
-    """The placed machine (or None), its placed nozzles and the cup platform point [m]."""
+    """The placed machine (or None) and its placed nozzles."""
     s = scene.machine
     if s is None or s.model == "none":
-        return None, (), np.zeros(3)
+        return None, ()
     position = s.position if s.position is not None else (0.0, 0.0, 0.0)
     if s.model in MACHINE_NAMES:
         m: MachineModel = builtin_machine(s.model).transformed(s.scale, s.rotation, position)
-        mesh, closed, nozzles, platform = m.mesh, True, m.nozzles, np.asarray(m.cup_position)
+        mesh, closed, nozzles = m.mesh, True, m.nozzles
     else:
         mesh = _user_model("machine", s, scene, base, position, MACHINE_EXTENT)
         closed, nozzles = is_closed(mesh), ()
-        platform = np.asarray(position, dtype=np.float64)
     material = "metal" if s.material == "auto" else s.material
     obj = PlacedObject("machine", s.model, mesh, closed, s.restitution, s.friction, None, material)
-    return obj, tuple(nozzles), platform
+    return obj, tuple(nozzles)
 
 
-def _cup(scene: Scene, base: Path, platform: np.ndarray) -> PlacedObject | None:
+def _cup(scene: Scene, base: Path) -> PlacedObject | None:
     s = scene.cup
     if s is None or s.model == "none":
         return None
-    position = s.position if s.position is not None else tuple(platform)
+    position = s.position if s.position is not None else default_cup_position(scene)
     if s.model in CUP_NAMES:
         model = builtin_cup(s.model)
         mesh = place(model.mesh, s.scale, s.rotation, position)
@@ -183,6 +195,7 @@ __all__ = [
     "World",
     "WorldError",
     "build_world",
+    "default_cup_position",
     "resolve_model_path",
     "scene_objects",
 ]
