@@ -16,6 +16,18 @@ from numba import njit, prange
 SQRT3 = math.sqrt(3.0)
 
 
+@njit(cache=True, inline="always")
+def _edge_dots(abx, aby, abz, acx, acy, acz, qx, qy, qz):
+    """(ab . q, ac . q): a point's offset q from a corner along the triangle's edges ab, ac."""
+    return abx * qx + aby * qy + abz * qz, acx * qx + acy * qy + acz * qz
+
+
+@njit(cache=True, inline="always")
+def _along(ox, oy, oz, ex, ey, ez, s, feature):
+    """The point o + s e [m], s of the way along an edge e from its corner o, and its feature."""
+    return ox + s * ex, oy + s * ey, oz + s * ez, feature
+
+
 @njit(cache=True)
 def closest_on_triangle(tri, t, px, py, pz):
     """Closest point q on triangle t to p and the feature it lies on (Ericson 2004, Real-Time
@@ -30,33 +42,25 @@ def closest_on_triangle(tri, t, px, py, pz):
     cx, cy, cz = tri[t, 2, 0], tri[t, 2, 1], tri[t, 2, 2]
     abx, aby, abz = bx - ax, by - ay, bz - az
     acx, acy, acz = cx - ax, cy - ay, cz - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
+    d1, d2 = _edge_dots(abx, aby, abz, acx, acy, acz, px - ax, py - ay, pz - az)
+    d3, d4 = _edge_dots(abx, aby, abz, acx, acy, acz, px - bx, py - by, pz - bz)
+    d5, d6 = _edge_dots(abx, aby, abz, acx, acy, acz, px - cx, py - cy, pz - cz)
     if d1 <= 0.0 and d2 <= 0.0:
         return ax, ay, az, 1
-    bpx, bpy, bpz = px - bx, py - by, pz - bz
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
     if d3 >= 0.0 and d4 <= d3:
         return bx, by, bz, 2
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        s = d1 / (d1 - d3)
-        return ax + s * abx, ay + s * aby, az + s * abz, 4
-    cpx, cpy, cpz = px - cx, py - cy, pz - cz
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
+        return _along(ax, ay, az, abx, aby, abz, d1 / (d1 - d3), 4)
     if d6 >= 0.0 and d5 <= d6:
         return cx, cy, cz, 3
     vb = d5 * d2 - d1 * d6
     if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        s = d2 / (d2 - d6)
-        return ax + s * acx, ay + s * acy, az + s * acz, 6
+        return _along(ax, ay, az, acx, acy, acz, d2 / (d2 - d6), 6)
     va = d3 * d6 - d5 * d4
     if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
         s = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        return bx + s * (cx - bx), by + s * (cy - by), bz + s * (cz - bz), 5
+        return _along(bx, by, bz, cx - bx, cy - by, cz - bz, s, 5)
     den = 1.0 / (va + vb + vc)
     v = vb * den
     w = vc * den
@@ -75,48 +79,47 @@ def _triangle_block_range(tri, t, c0, bsize, bdims, reach):
     return lo, hi
 
 
-@njit(cache=True, parallel=True)
-def triangle_block_counts(tri, c0, bsize, bdims, reach, counts):
-    """counts_t = how many blocks (centres c0 + b bsize [m]) lie within reach [m] of triangle t.
+@njit(cache=True, inline="always")
+def _blocks_near(tri, t, c0, bsize, bdims, reach, blocks, start):
+    """How many blocks (centres c0 + b bsize [m]) lie within reach [m] of triangle t; their
+    flat ids go to blocks[start:], in a fixed order, unless blocks is empty (counting only).
 
     The exact point-triangle distance of each block centre, not the triangle's bounding box,
     decides: a large slanted triangle (a machine's housing) then only claims the blocks along
     its plane.
     """
+    lo, hi = _triangle_block_range(tri, t, c0, bsize, bdims, reach)
     r2 = reach * reach
+    n = 0
+    for bi in range(lo[0], hi[0] + 1):
+        for bj in range(lo[1], hi[1] + 1):
+            for bk in range(lo[2], hi[2] + 1):
+                px = c0[0] + bi * bsize
+                py = c0[1] + bj * bsize
+                pz = c0[2] + bk * bsize
+                qx, qy, qz, _ = closest_on_triangle(tri, t, px, py, pz)
+                if (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2 <= r2:
+                    if blocks.shape[0] > 0:
+                        blocks[start + n] = (bi * bdims[1] + bj) * bdims[2] + bk
+                    n += 1
+    return n
+
+
+@njit(cache=True, parallel=True)
+def triangle_block_counts(tri, c0, bsize, bdims, reach, counts):
+    """counts_t = how many blocks (centres c0 + b bsize [m]) lie within reach [m] of triangle t
+    (see _blocks_near)."""
+    none = np.empty(0, dtype=np.int64)
     for t in prange(tri.shape[0]):
-        lo, hi = _triangle_block_range(tri, t, c0, bsize, bdims, reach)
-        n = 0
-        for bi in range(lo[0], hi[0] + 1):
-            for bj in range(lo[1], hi[1] + 1):
-                for bk in range(lo[2], hi[2] + 1):
-                    px = c0[0] + bi * bsize
-                    py = c0[1] + bj * bsize
-                    pz = c0[2] + bk * bsize
-                    qx, qy, qz, _ = closest_on_triangle(tri, t, px, py, pz)
-                    if (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2 <= r2:
-                        n += 1
-        counts[t] = n
+        counts[t] = _blocks_near(tri, t, c0, bsize, bdims, reach, none, 0)
 
 
 @njit(cache=True, parallel=True)
 def triangle_block_fill(tri, c0, bsize, bdims, reach, offsets, blocks):
     """The flat ids of the blocks counted by triangle_block_counts, triangle t's at
     blocks[offsets[t]:offsets[t + 1]]."""
-    r2 = reach * reach
     for t in prange(tri.shape[0]):
-        lo, hi = _triangle_block_range(tri, t, c0, bsize, bdims, reach)
-        n = offsets[t]
-        for bi in range(lo[0], hi[0] + 1):
-            for bj in range(lo[1], hi[1] + 1):
-                for bk in range(lo[2], hi[2] + 1):
-                    px = c0[0] + bi * bsize
-                    py = c0[1] + bj * bsize
-                    pz = c0[2] + bk * bsize
-                    qx, qy, qz, _ = closest_on_triangle(tri, t, px, py, pz)
-                    if (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2 <= r2:
-                        blocks[n] = (bi * bdims[1] + bj) * bdims[2] + bk
-                        n += 1
+        _blocks_near(tri, t, c0, bsize, bdims, reach, blocks, offsets[t])
 
 
 @njit(cache=True)

@@ -85,8 +85,5 @@ class Classic(Solver):
             for name, part in parts.items():
                 budget.velocity_change(name, dt * part)
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
-        hits = self.integrate_positions(state, dt)
-        self.last_dt = dt
-        if budget is not None:
-            budget.end(state)
+        hits = self.finish_step(state, dt)
         return StepInfo(dt=dt, limit=limit, density_error=error, wall_hits=hits)

@@ -2,10 +2,9 @@
 "Particle-based fluid simulation for interactive applications", SCA 2003 (the original
 tool's Algorithm 1): poly6 density, spiky pressure gradient, viscosity Laplacian."""
 
-import math
-
 from numba import njit, prange
 
+from .kernels import add_scaled, pair_offset
 from .smoothing import spiky_dw, viscosity_lap
 
 
@@ -25,45 +24,30 @@ def classic_forces(
     include artificial viscosity, which must not make walls sticky).
     """
     n = x.shape[0]
+    tiny = 1e-12 * h
     for i in prange(n):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        vx = 0.0
-        vy = 0.0
-        vz = 0.0
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        ax = ay = az = 0.0
+        vx = vy = vz = 0.0
         for k in range(ff_off[i], ff_off[i + 1]):
             j = ff_idx[k]
             if j == i:
                 continue
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if r > 1e-12 * h:
+            dx, dy, dz, r = pair_offset(xi, yi, zi, x, j)
+            if r > tiny:
                 g = -m[j] * (p[i] + p[j]) / (2.0 * rho[j]) * spiky_dw(r, h) / r
-                ax += g * dx
-                ay += g * dy
-                az += g * dz
+                ax, ay, az = add_scaled(ax, ay, az, g, dx, dy, dz)
             lv = m[j] / rho[j] * viscosity_lap(r, h)
             vx += lv * (v[j, 0] - v[i, 0])
             vy += lv * (v[j, 1] - v[i, 1])
             vz += lv * (v[j, 2] - v[i, 2])
-        bx = 0.0
-        by = 0.0
-        bz = 0.0
+        bx = by = bz = 0.0
         wall = 0.0
         for k in range(fb_off[i], fb_off[i + 1]):
             b = fb_idx[k]
-            dx = x[i, 0] - xb[b, 0]
-            dy = x[i, 1] - xb[b, 1]
-            dz = x[i, 2] - xb[b, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if r > 1e-12 * h:
-                g = -psi[b] * spiky_dw(r, h) / r
-                bx += g * dx
-                by += g * dy
-                bz += g * dz
+            dx, dy, dz, r = pair_offset(xi, yi, zi, xb, b)
+            if r > tiny:
+                bx, by, bz = add_scaled(bx, by, bz, -psi[b] * spiky_dw(r, h) / r, dx, dy, dz)
             wall += friction[b] * psi[b] / rho[i] * viscosity_lap(r, h)
         inv = 1.0 / rho[i]
         pb = p[i] / rho[i]

@@ -82,10 +82,7 @@ class DFSPH(Solver):
         iters, err = self._solve(
             state, alpha, self.wall_weights(state), dt, divergence=False, initial=fresh
         )
-        hits = self.integrate_positions(state, dt)
-        self.last_dt = dt
-        if budget is not None:
-            budget.end(state)
+        hits = self.finish_step(state, dt)
         return StepInfo(
             dt=dt,
             limit=limit,

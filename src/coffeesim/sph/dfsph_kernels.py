@@ -6,7 +6,7 @@ unsigned inner indices, every loop gathering."""
 
 from numba import njit, prange
 
-from .kernels import _u
+from .kernels import _u, pair_offset_t
 
 
 @njit(cache=True, parallel=True)
@@ -22,20 +22,17 @@ def dfsph_factor(xt, m, ff_off, ff_idx, ff_g, wall, wall_grad, h, alpha):
     n = m.shape[0]
     tiny = 1e-6 / h**8  # a full neighbourhood gives about 100 / h^8
     for i in prange(n):
-        xi = xt[0, i]
-        yi = xt[1, i]
-        zi = xt[2, i]
-        gx = 0.0
-        gy = 0.0
-        gz = 0.0
+        xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
+        gx = gy = gz = 0.0
         sq = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
             j = _u(ff_idx[k])
             g = ff_g[k]
-            ax = g * (xi - xt[0, j])
-            ay = g * (yi - xt[1, j])
-            az = g * (zi - xt[2, j])
+            dx, dy, dz = pair_offset_t(xi, yi, zi, xt, j)
+            ax = g * dx
+            ay = g * dy
+            az = g * dz
             gx += ax
             gy += ay
             gz += az
@@ -52,9 +49,7 @@ def _density_rate_i(i, vt, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad):
     """D rho_i / Dt = m_i (sum_j (v_i - v_j) . dW_ij + w_i v_i . sum_b psi_b dW_ib), walls at
     rest; dW_ij = g_ij (x_i - x_j), sum_b psi_b dW_ib = wall_grad[:, i]; vt, xt, wall_grad
     (3, n)."""
-    xi = xt[0, i]
-    yi = xt[1, i]
-    zi = xt[2, i]
+    xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
     vx = vt[0, i]
     vy = vt[1, i]
     vz = vt[2, i]
@@ -62,11 +57,8 @@ def _density_rate_i(i, vt, xt, m, ff_off, ff_idx, ff_g, wall, wall_grad):
     for kk in range(ff_off[i], ff_off[i + 1]):
         k = _u(kk)
         j = _u(ff_idx[k])
-        s += ff_g[k] * (
-            (vx - vt[0, j]) * (xi - xt[0, j])
-            + (vy - vt[1, j]) * (yi - xt[1, j])
-            + (vz - vt[2, j]) * (zi - xt[2, j])
-        )
+        dx, dy, dz = pair_offset_t(xi, yi, zi, xt, j)
+        s += ff_g[k] * ((vx - vt[0, j]) * dx + (vy - vt[1, j]) * dy + (vz - vt[2, j]) * dz)
     sb = vx * wall_grad[0, i] + vy * wall_grad[1, i] + vz * wall_grad[2, i]
     return m[i] * (s + wall[i] * sb)
 

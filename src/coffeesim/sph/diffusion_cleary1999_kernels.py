@@ -4,6 +4,8 @@
 
 from numba import njit, prange
 
+from .kernels import pair_offset
+
 
 @njit(cache=True, parallel=True)
 def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_g, h, u, rate, diagonal):
@@ -26,6 +28,7 @@ def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_g, h, u, rate, diagon
             rate[i, c] = 0.0
         d = 0.0
         vi = m[i] / rho[i]
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
         for k in range(ff_off[i], ff_off[i + 1]):
             j = ff_idx[k]
             if j == i:
@@ -33,9 +36,7 @@ def diffusion_exchange(x, m, rho, cond, ff_off, ff_idx, ff_g, h, u, rate, diagon
             s = cond[i] + cond[j]
             if s <= 0.0:
                 continue
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
+            dx, dy, dz, _ = pair_offset(xi, yi, zi, x, j)
             r2 = dx * dx + dy * dy + dz * dz
             f = ff_g[k] * r2 / (r2 + eps)
             w = -4.0 * (vi * (m[j] / rho[j])) * (cond[i] * cond[j] / s) * f

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import diffusion_cleary1999_kernels, heat_cleary1999_kernels
+from . import diffusion_cleary1999_kernels, heat_cleary1999_kernels, kernels
 from .boundary_akinci2012 import lattice_density_sum
 from .diffusion_cleary1999 import explicit_substeps, gradient_factors
 from .smoothing import cubic_dw
@@ -151,10 +151,12 @@ class HeatConduction:
         n = len(state)
         area_wall, cup_share, area_air = np.empty(n), np.empty(n), np.empty(n)
         bnd = solver.boundary
+        x, m, rho = state["x"], state["mass"], state["density"]
+        fluid_grad = np.empty((3, n))
+        kernels.gradient_sum(x, x, m / rho, nb.ff_off, nb.ff_idx, ff_g, fluid_grad)
         heat_cleary1999_kernels.wall_air_contact(
-            state["x"], state["mass"], state["density"], nb.ff_off, nb.ff_idx, ff_g,
-            bnd.positions, bnd.volumes, self.cup_walls, nb.fb_off, nb.fb_idx, fb_g,
-            self.h, self.spacing, self.wall_rest, area_wall, cup_share, area_air,
+            x, m, rho, fluid_grad, bnd.positions, bnd.volumes, self.cup_walls, nb.fb_off,
+            nb.fb_idx, fb_g, self.h, self.spacing, self.wall_rest, area_wall, cup_share, area_air,
         )  # fmt: skip
         area_air /= self.air_flat
         return area_wall, cup_share, area_air, ff_g

@@ -1,5 +1,6 @@
 """Compiled SPH loops shared by the solvers: numba functions over arrays and scalars, nothing
-else. The pair geometry (gradient factors, kernel and gradient sums), the pressure force of
+else. The pair helpers every pair loop inlines (a pair's offset and distance, sums of pair
+vectors), the pair geometry (gradient factors, kernel and gradient sums), the pressure force of
 DFSPH and WCSPH, viscosity, XSPH and the colour-field surface tension. Each method's own loops
 sit beside its module: ``dfsph_kernels.py``, ``wcsph_kernels.py``, ``classic_kernels.py``,
 ``surface_tension_akinci2013_kernels.py``, ``diffusion_cleary1999_kernels.py``,
@@ -63,6 +64,35 @@ _u = np.uintp
 """Unsigned index cast of the inner loops (see the module docstring)."""
 
 # ---------------------------------------------------------------------------------------------
+# Pair helpers, inlined into the pair loops here and in the methods' *_kernels.py. A loop
+# that calls one computes exactly what it would with the expressions written out in its body,
+# in the same order, bit for bit: numba (without fastmath) does not reassociate floating-point
+# arithmetic, and what a loop leaves unused (a distance it does not need) is dropped.
+
+
+@njit(cache=True, inline="always")
+def pair_offset(xi, yi, zi, xs, j):
+    """x_i - xs_j [m] by component, for sources xs (n, 3) as rows, and its length r."""
+    dx = xi - xs[j, 0]
+    dy = yi - xs[j, 1]
+    dz = zi - xs[j, 2]
+    return dx, dy, dz, math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True, inline="always")
+def pair_offset_t(xi, yi, zi, xt, j):
+    """x_i - x_j [m] by component, for positions xt (3, n) by component (no length: the
+    pressure passes rebuild gradients from the stored g_ij)."""
+    return xi - xt[0, j], yi - xt[1, j], zi - xt[2, j]
+
+
+@njit(cache=True, inline="always")
+def add_scaled(sx, sy, sz, c, dx, dy, dz):
+    """(sx, sy, sz) + c (dx, dy, dz): a sum of pair vectors, one pair at a time."""
+    return sx + c * dx, sy + c * dy, sz + c * dz
+
+
+# ---------------------------------------------------------------------------------------------
 # Pair geometry
 
 
@@ -73,16 +103,10 @@ def cubic_gradient_factors(x, offsets, indices, xs, h, out):
     n = x.shape[0]
     tiny = 1e-12 * h
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
         for kk in range(offsets[i], offsets[i + 1]):
             k = _u(kk)
-            j = _u(indices[k])
-            dx = xi - xs[j, 0]
-            dy = yi - xs[j, 1]
-            dz = zi - xs[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            _, _, _, r = pair_offset(xi, yi, zi, xs, _u(indices[k]))
             out[k] = cubic_dw(r, h) / r if r > tiny else 0.0
 
 
@@ -95,17 +119,12 @@ def cubic_pairs(x, offsets, indices, xs, weights, h, g, sums):
     n = x.shape[0]
     tiny = 1e-12 * h
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
         s = 0.0
         for kk in range(offsets[i], offsets[i + 1]):
             k = _u(kk)
             j = _u(indices[k])
-            dx = xi - xs[j, 0]
-            dy = yi - xs[j, 1]
-            dz = zi - xs[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            _, _, _, r = pair_offset(xi, yi, zi, xs, j)
             s += weights[j] * cubic_w(r, h)
             g[k] = cubic_dw(r, h) / r if r > tiny else 0.0
         sums[i] = s
@@ -122,19 +141,13 @@ def gradient_sum(x, xs, weights, offsets, indices, g, out):
     the fluid pairs it is Akinci's surface normal over h."""
     n = x.shape[0]
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        sx = sy = sz = 0.0
         for kk in range(offsets[i], offsets[i + 1]):
             k = _u(kk)
             j = _u(indices[k])
-            c = weights[j] * g[k]
-            sx += c * (xi - xs[j, 0])
-            sy += c * (yi - xs[j, 1])
-            sz += c * (zi - xs[j, 2])
+            dx, dy, dz, _ = pair_offset(xi, yi, zi, xs, j)
+            sx, sy, sz = add_scaled(sx, sy, sz, weights[j] * g[k], dx, dy, dz)
         out[0, i] = sx
         out[1, i] = sy
         out[2, i] = sz
@@ -162,16 +175,11 @@ def kernel_sum(x, offsets, indices, xs, weights, h, kernel_id, out):
     """
     n = x.shape[0]
     for i in prange(n):
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
         s = 0.0
         for kk in range(offsets[i], offsets[i + 1]):
             j = _u(indices[_u(kk)])
-            dx = xi - xs[j, 0]
-            dy = yi - xs[j, 1]
-            dz = zi - xs[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            _, _, _, r = pair_offset(xi, yi, zi, xs, j)
             if kernel_id == 0:
                 s += weights[j] * cubic_w(r, h)
             else:
@@ -203,20 +211,14 @@ def pressure_velocity_update(vt, pn, xt, m, ff_off, ff_idx, ff_g, wall, wall_gra
     """
     n = vt.shape[1]
     for i in prange(n):
-        xi = xt[0, i]
-        yi = xt[1, i]
-        zi = xt[2, i]
+        xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
         pi = pn[i]
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
+        ax = ay = az = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
             j = _u(ff_idx[k])
-            c = (pi + pn[j]) * ff_g[k]
-            ax += c * (xi - xt[0, j])
-            ay += c * (yi - xt[1, j])
-            az += c * (zi - xt[2, j])
+            dx, dy, dz = pair_offset_t(xi, yi, zi, xt, j)
+            ax, ay, az = add_scaled(ax, ay, az, (pi + pn[j]) * ff_g[k], dx, dy, dz)
         cb = wall[i] * pi
         s = dt / m[i]
         vt[0, i] -= s * (ax + cb * wall_grad[0, i])
@@ -248,43 +250,34 @@ def viscosity_morris(
     n = x.shape[0]
     eps = 0.01 * h * h
     for i in prange(n):
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
         cw = 10.0 * nu_wall[i]
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
+        ax = ay = az = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             k = _u(kk)
             jj = ff_idx[k]
             if jj == i:
                 continue
             j = _u(jj)
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
+            dx, dy, dz, _ = pair_offset(xi, yi, zi, x, j)
             vx = v[i, 0] - v[j, 0]
             vy = v[i, 1] - v[j, 1]
             vz = v[i, 2] - v[j, 2]
             r2 = dx * dx + dy * dy + dz * dz
             c = 10.0 * (0.5 * (nu[i] + nu[j]))
             f = c * (m[j] / rho[j]) * (vx * dx + vy * dy + vz * dz) / (r2 + eps) * ff_g[k]
-            ax += f * dx
-            ay += f * dy
-            az += f * dz
+            ax, ay, az = add_scaled(ax, ay, az, f, dx, dy, dz)
         for kk in range(fb_off[i], fb_off[i + 1]):
             k = _u(kk)
             b = _u(fb_idx[k])
             if friction[b] > 0.0:
-                dx = x[i, 0] - xb[b, 0]
-                dy = x[i, 1] - xb[b, 1]
-                dz = x[i, 2] - xb[b, 2]
+                dx, dy, dz, _ = pair_offset(xi, yi, zi, xb, b)
                 f = (
                     cw * friction[b] * wall_factor[i] * (psi[b] / rho0)
                     * (v[i, 0] * dx + v[i, 1] * dy + v[i, 2] * dz)
                     / (dx * dx + dy * dy + dz * dz + eps) * fb_g[k]
                 )  # fmt: skip
-                ax += f * dx
-                ay += f * dy
-                az += f * dz
+                ax, ay, az = add_scaled(ax, ay, az, f, dx, dy, dz)
         acc[i, 0] += ax
         acc[i, 1] += ay
         acc[i, 2] += az
@@ -295,15 +288,11 @@ def xsph_velocity(x, v, m, rho, ff_off, ff_idx, h, kernel_id, eps, out):
     """XSPH (Monaghan 1989): out_i = v_i + eps sum_j (m_j/rho_j)(v_j - v_i) W_ij."""
     n = x.shape[0]
     for i in prange(n):
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        sx = sy = sz = 0.0
         for k in range(ff_off[i], ff_off[i + 1]):
             j = ff_idx[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            _, _, _, r = pair_offset(xi, yi, zi, x, j)
             w = cubic_w(r, h) if kernel_id == 0 else poly6_w(r, h)
             c = m[j] / rho[j] * w
             sx += c * (v[j, 0] - v[i, 0])
@@ -328,36 +317,24 @@ def surface_tension_color_field(
     give a curvature, and the force on them is what pumps energy into a splashing liquid.
     """
     n = x.shape[0]
+    tiny = 1e-12 * h
     for i in prange(n):
-        nx = 0.0
-        ny = 0.0
-        nz = 0.0
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        nx = ny = nz = 0.0
         lap = 0.0
         for k in range(ff_off[i], ff_off[i + 1]):
             j = ff_idx[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            dx, dy, dz, r = pair_offset(xi, yi, zi, x, j)
             vol = m[j] / rho[j]
             lap += vol * poly6_lap(r, h)
-            if r > 1e-12 * h:
-                g = vol * poly6_dw(r, h) / r
-                nx += g * dx
-                ny += g * dy
-                nz += g * dz
+            if r > tiny:
+                nx, ny, nz = add_scaled(nx, ny, nz, vol * poly6_dw(r, h) / r, dx, dy, dz)
         for k in range(fb_off[i], fb_off[i + 1]):
             b = fb_idx[k]
-            dx = x[i, 0] - xb[b, 0]
-            dy = x[i, 1] - xb[b, 1]
-            dz = x[i, 2] - xb[b, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            dx, dy, dz, r = pair_offset(xi, yi, zi, xb, b)
             lap += vb[b] * poly6_lap(r, h)
-            if r > 1e-12 * h:
-                g = vb[b] * poly6_dw(r, h) / r
-                nx += g * dx
-                ny += g * dy
-                nz += g * dz
+            if r > tiny:
+                nx, ny, nz = add_scaled(nx, ny, nz, vb[b] * poly6_dw(r, h) / r, dx, dy, dz)
         nn = math.sqrt(nx * nx + ny * ny + nz * nz)
         if nn > threshold and ff_off[i + 1] - ff_off[i] >= min_neighbours:
             c = -sigma * lap / (nn * rho[i])

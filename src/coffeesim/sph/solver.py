@@ -405,6 +405,16 @@ class Solver:
         self.nb.valid = False
         return self.net.apply(x_old, x, v)
 
+    def finish_step(self, state: ParticleState, dt: float) -> int:
+        """A step's last part, the same in every solver: moves the particles
+        (``integrate_positions``), keeps dt for the next step and closes the energy budget's
+        step. Returns the number of safety-net corrections."""
+        hits = self.integrate_positions(state, dt)
+        self.last_dt = dt
+        if self.budget is not None:
+            self.budget.end(state)
+        return hits
+
     # -- the step -----------------------------------------------------------------------------
     def step(self, state: ParticleState, dt_max: float) -> StepInfo:
         raise NotImplementedError

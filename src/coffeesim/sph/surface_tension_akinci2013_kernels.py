@@ -6,7 +6,7 @@ import math
 
 from numba import njit, prange
 
-from .kernels import _u
+from .kernels import _u, add_scaled, pair_offset
 from .smoothing import cubic_w
 
 
@@ -61,18 +61,14 @@ def akinci_surface_tension(
     n = x.shape[0]
     tiny = 1e-12 * h
     for i in prange(n):
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        ax = ay = az = 0.0
         for kk in range(ff_off[i], ff_off[i + 1]):
             jj = ff_idx[_u(kk)]
             if jj == i:
                 continue
             j = _u(jj)
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            dx, dy, dz, r = pair_offset(xi, yi, zi, x, j)
             kij = 2.0 * rho0 / (rho[i] + rho[j])
             c = 0.0
             if r > tiny:
@@ -84,22 +80,15 @@ def akinci_surface_tension(
             wall = 0.0
             for k in range(fb_off[i], fb_off[i + 1]):
                 b = fb_idx[k]
-                dx = x[i, 0] - xb[b, 0]
-                dy = x[i, 1] - xb[b, 1]
-                dz = x[i, 2] - xb[b, 2]
-                wall += psi[b] * cubic_w(math.sqrt(dx * dx + dy * dy + dz * dz), h)
+                _, _, _, r = pair_offset(xi, yi, zi, xb, b)
+                wall += psi[b] * cubic_w(r, h)
             w = min(max(2.0 - wall / wall_rest, 0.0), 1.0)
             for k in range(fb_off[i], fb_off[i + 1]):
                 b = fb_idx[k]
-                dx = x[i, 0] - xb[b, 0]
-                dy = x[i, 1] - xb[b, 1]
-                dz = x[i, 2] - xb[b, 2]
-                r = math.sqrt(dx * dx + dy * dy + dz * dz)
+                dx, dy, dz, r = pair_offset(xi, yi, zi, xb, b)
                 if r > tiny and w > 0.0:
                     c = -w * beta * psi[b] * akinci_adhesion_w(r, h) / r
-                    ax += c * dx
-                    ay += c * dy
-                    az += c * dz
+                    ax, ay, az = add_scaled(ax, ay, az, c, dx, dy, dz)
         acc[i, 0] += ax
         acc[i, 1] += ay
         acc[i, 2] += az

@@ -54,8 +54,5 @@ class WCSPH(Solver):
             budget.pressure_change("pressure", vt.T - v, wall_dv)
         v[:] = vt.T
         error = float(np.maximum(rho - p.rest_density, 0.0).mean()) / p.rest_density
-        hits = self.integrate_positions(state, dt)
-        self.last_dt = dt
-        if budget is not None:
-            budget.end(state)
+        hits = self.finish_step(state, dt)
         return StepInfo(dt=dt, limit=limit, density_error=error, wall_hits=hits)
