@@ -39,18 +39,6 @@ import numpy as np
 
 from ..sim.cache import OutputError, RunCache, frame_range, open_cache, unwritable_reason
 
-__all__ = [
-    "EXPORT_FILE",
-    "FORMATS",
-    "ExportCancelled",
-    "ExportError",
-    "ExportResult",
-    "export_run",
-    "frame_file",
-    "parse_formats",
-    "parse_frames",
-]
-
 EXPORT_FORMAT = "coffeesim-export"
 EXPORT_VERSION = 1
 EXPORT_FILE = "export.json"

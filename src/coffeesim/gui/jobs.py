@@ -248,16 +248,36 @@ class _FramesRow(QWidget):
         return range(self.first.value(), self.last.value() + 1)
 
 
-class ExportDialog(QDialog):
+class _RunDialog(QDialog):
+    """A dialog about one run: the run folder and its frame count on top, then the subclass's
+    form (``self.form``), then OK (named for what it does) and Cancel."""
+
+    def __init__(self, title: str, run_dir: Path, count: int, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle(title)
+        self.run_dir = Path(run_dir)
+        self._column = QVBoxLayout(self)
+        self._column.addWidget(QLabel(f"Run: {self.run_dir} ({count} frames)"))
+        self.form = QFormLayout()
+
+    def _add_buttons(self, ok_text: str) -> None:
+        """Puts the form in place and the buttons under it."""
+        self._column.addLayout(self.form)
+        self.buttons = QDialogButtonBox(
+            QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel
+        )
+        self.buttons.button(QDialogButtonBox.StandardButton.Ok).setText(ok_text)
+        self.buttons.accepted.connect(self.accept)
+        self.buttons.rejected.connect(self.reject)
+        self._column.addWidget(self.buttons)
+
+
+class ExportDialog(_RunDialog):
     """What to export of a run: formats, output folder, frames, replace an earlier export."""
 
     def __init__(self, run_dir: Path, count: int, parent=None):
-        super().__init__(parent)
-        self.setWindowTitle("Export the run")
-        self.run_dir = Path(run_dir)
-        layout = QVBoxLayout(self)
-        layout.addWidget(QLabel(f"Run: {self.run_dir} ({count} frames)"))
-        form = QFormLayout()
+        super().__init__("Export the run", run_dir, count, parent)
+        form = self.form
         formats = QWidget()
         fl = QVBoxLayout(formats)
         fl.setContentsMargins(0, 0, 0, 0)
@@ -276,14 +296,7 @@ class ExportDialog(QDialog):
         form.addRow("Frames", self.frames)
         self.force = QCheckBox("Replace an earlier export in that folder")
         form.addRow("", self.force)
-        layout.addLayout(form)
-        self.buttons = QDialogButtonBox(
-            QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel
-        )
-        self.buttons.button(QDialogButtonBox.StandardButton.Ok).setText("Export")
-        self.buttons.accepted.connect(self.accept)
-        self.buttons.rejected.connect(self.reject)
-        layout.addWidget(self.buttons)
+        self._add_buttons("Export")
         self._check()
 
     def formats(self) -> list[str]:
@@ -299,16 +312,12 @@ class ExportDialog(QDialog):
             self.out.setText(path)
 
 
-class RenderDialog(QDialog):
+class RenderDialog(_RunDialog):
     """What to render of a run: output file, camera, particles or surface, size, frames."""
 
     def __init__(self, run_dir: Path, count: int, camera: str, view: str, parent=None):
-        super().__init__(parent)
-        self.setWindowTitle("Render a video of the run")
-        self.run_dir = Path(run_dir)
-        layout = QVBoxLayout(self)
-        layout.addWidget(QLabel(f"Run: {self.run_dir} ({count} frames)"))
-        form = QFormLayout()
+        super().__init__("Render a video of the run", run_dir, count, parent)
+        form = self.form
         self.out = QLineEdit(str(self.run_dir / "render.mp4"))
         self.out.setToolTip(
             "*.mp4 (H.264), *.gif, NAME.png (one frame; several: NAME_NNNNNN.png) or a folder "
@@ -334,14 +343,7 @@ class RenderDialog(QDialog):
         form.addRow("Size", self.size)
         self.frames = _FramesRow(count)
         form.addRow("Frames", self.frames)
-        layout.addLayout(form)
-        self.buttons = QDialogButtonBox(
-            QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel
-        )
-        self.buttons.button(QDialogButtonBox.StandardButton.Ok).setText("Render")
-        self.buttons.accepted.connect(self.accept)
-        self.buttons.rejected.connect(self.reject)
-        layout.addWidget(self.buttons)
+        self._add_buttons("Render")
 
     def settings(self) -> dict:
         frames = self.frames.range()
