@@ -9,7 +9,8 @@ scene model and Simulation as the command line. The only package of coffeesim th
   as ``python -m coffeesim.gui.thumbnails``).
 - ``jobs``: File > Export and Render video: their dialogs and background jobs.
 - ``render_job``: the render's child process (no Qt).
-- ``schema``: what the scene schema says about a field; the editor that validates each change.
+- ``editor``: the scene being edited, emitting ``changed``; its edits and the schema's word on
+  each field are Qt-free, in ``coffeesim.scene.fields``.
 - ``viewport``: the 3D view, camera presets, particles or surface, and the timeline.
 - ``worker``: the simulation in a QThread.
 """

@@ -33,11 +33,11 @@ from PySide6.QtWidgets import (
 )
 
 from ..scene import Scene, default_scene, load_scene
+from .editor import SceneEditor
 from .gallery import ThumbnailLoader
 from .job_controls import JobControls
 from .run_controls import RunControls
 from .scene_files import SceneFiles
-from .schema import SceneEditor
 from .tabs.coffee import CoffeeTab
 from .tabs.general import GeneralTab
 from .tabs.help import help_html

@@ -24,7 +24,8 @@ from PySide6.QtWidgets import (
 )
 
 from ..scene import Scene
-from .schema import FieldSpec, Path, Problem, SceneEditor, field_spec, get_path
+from ..scene.fields import FieldPath, FieldSpec, Problem, field_spec, get_path
+from .editor import SceneEditor
 
 SLIDER_STEPS = 1000
 REFUSED_STYLE = "QLineEdit { border: 2px solid #c0392b; background: #fdecea; }"
@@ -65,7 +66,7 @@ class NumberField(QWidget):
     def __init__(
         self,
         editor: SceneEditor,
-        path: Path,
+        path: FieldPath,
         *,
         get: Callable[[Scene], Any] | None = None,
         scale: float = 1.0,
@@ -230,7 +231,7 @@ class VectorField(QWidget):
     def __init__(
         self,
         editor: SceneEditor,
-        path: Path,
+        path: FieldPath,
         *,
         axes: Sequence[str] = ("x", "y", "z"),
         scale: float = 1.0,
@@ -267,7 +268,7 @@ class ChoiceField(QComboBox):
     def __init__(
         self,
         editor: SceneEditor,
-        path: Path,
+        path: FieldPath,
         *,
         choices: Sequence[tuple[str, str]] | None = None,
         get: Callable[[Scene], Any] | None = None,

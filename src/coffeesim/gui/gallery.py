@@ -28,8 +28,9 @@ from PySide6.QtGui import QColor, QIcon, QPainter, QPen, QPixmap
 from PySide6.QtWidgets import QFileDialog, QListView, QListWidget, QListWidgetItem, QStyle
 
 from ..scene import Scene
+from ..scene.fields import field_spec
 from . import thumbnails
-from .schema import SceneEditor, field_spec
+from .editor import SceneEditor
 
 USER = "\0user-file"
 """Item data of the "Your file…" tile (no model is called that)."""
@@ -193,13 +194,7 @@ class ModelGallery(QListWidget):
             if value is None:
                 self.load(self.editor.scene)  # nothing chosen: back to the scene's model
                 return False
-        table = self.table
-
-        def change(data: dict) -> dict:
-            current = data.get(table) or {}
-            return {**data, table: {**current, "model": value}}
-
-        problem = self.editor.try_edit(change)
+        problem = self.editor.try_set((self.table, "model"), value)  # adds an unset table
         if problem is not None:
             self.load(self.editor.scene)
             reason = f"Refused {value}: {problem}."

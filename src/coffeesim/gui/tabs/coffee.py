@@ -16,10 +16,10 @@ from PySide6.QtWidgets import (
 from ...geometry.cups import cup_catalogue
 from ...geometry.machines import MACHINE_NAMES, MACHINE_TITLES
 from ...scene import LIQUID_PRESETS, ROASTS, Scene
+from ...scene.fields import field_spec
 from ...sim.world import default_cup_position
 from ..forms import ChoiceField
 from ..gallery import ModelGallery
-from ..schema import field_spec
 from .rows import add_rows, number, paint, register, scrolled, swatch, vector
 
 # Tiles are narrow: a machine's title on two lines, a cup's over its capacity.

@@ -6,8 +6,8 @@ from __future__ import annotations
 from PySide6.QtWidgets import QCheckBox, QFormLayout, QHBoxLayout, QLabel, QPushButton, QWidget
 
 from ...scene import Scene
+from ...scene.fields import field_spec
 from ..forms import fmt
-from ..schema import field_spec
 from .rows import add_rows, choice, number, paint, scrolled, swatch, vector
 
 SOLVERS = [

@@ -18,7 +18,7 @@ from PySide6.QtWidgets import (
 
 from ...colors import srgb_to_linear
 from ...scene import LIQUID_PRESETS, Scene
-from ..schema import field_spec
+from ...scene.fields import field_spec
 from .rows import add_rows, number, paint, rgb_color, scrolled, swatch
 
 OVERRIDES = ("density", "viscosity", "surface_tension", "color")

@@ -17,7 +17,7 @@ from PySide6.QtWidgets import (
 )
 
 from ...scene import Scene
-from ..schema import field_spec
+from ...scene.fields import field_spec
 from .rows import add_rows, choice, number, scrolled, vector
 
 

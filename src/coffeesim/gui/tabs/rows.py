@@ -15,8 +15,8 @@ from PySide6.QtGui import QColor, QPalette
 from PySide6.QtWidgets import QFormLayout, QFrame, QScrollArea, QWidget
 
 from ...colors import linear_to_srgb8
+from ...scene.fields import FieldPath
 from ..forms import ChoiceField, NumberField, VectorField
-from ..schema import Path
 
 
 @dataclass(frozen=True)
@@ -28,20 +28,20 @@ class Row:
     attr: str
     label: str
     kind: type[QWidget]
-    path: Path
+    path: FieldPath
     options: dict[str, Any] = field(default_factory=dict)
     name: str | None = None
 
 
-def number(attr: str, label: str, path: Path, *, name: str | None = None, **options) -> Row:
+def number(attr: str, label: str, path: FieldPath, *, name: str | None = None, **options) -> Row:
     return Row(attr, label, NumberField, path, options, name)
 
 
-def vector(attr: str, label: str, path: Path, *, name: str | None = None, **options) -> Row:
+def vector(attr: str, label: str, path: FieldPath, *, name: str | None = None, **options) -> Row:
     return Row(attr, label, VectorField, path, options, name)
 
 
-def choice(attr: str, label: str, path: Path, *, name: str | None = None, **options) -> Row:
+def choice(attr: str, label: str, path: FieldPath, *, name: str | None = None, **options) -> Row:
     return Row(attr, label, ChoiceField, path, options, name)
 
 

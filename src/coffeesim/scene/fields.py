@@ -1,9 +1,11 @@
-"""What the scene schema says about one field, for the window's labels, tooltips and checks.
+"""The scene schema field by field, and edits of a scene by path: what a form over the scene
+needs (the window's labels, tooltips and checks), without Qt.
 
 Everything comes from the one schema, :class:`coffeesim.scene.Scene` (its JSON schema: the
-description with the unit, the bounds); nothing here repeats a limit. :class:`SceneEditor` holds
-the scene being edited and makes every change by validating a whole new ``Scene``, so a value
-the schema refuses never gets in, and the reason why is the schema's own.
+description with the unit, the bounds); nothing here repeats a limit. A field is named by its
+path into the scene, e.g. ``("liquid", "density")`` or ``("spawn", 0, "size", 1)``.
+:func:`edit_scene` makes a change by validating a whole new ``Scene``, so a value the schema
+refuses never gets in, and the reason why (a :class:`Problem`) is the schema's own.
 """
 
 from __future__ import annotations
@@ -15,19 +17,19 @@ from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
-from PySide6.QtCore import QObject, Signal
 
-from ..scene import Scene, scene_json_schema
-from ..scene.io import error_loc, expectation, limit_words
+from .io import error_loc, expectation, limit_words, scene_json_schema
+from .model import Scene
 
-Path = tuple[str | int, ...]
+FieldPath = tuple[str | int, ...]
+"""A path into the scene's data: table and key names, list and vector indices."""
 
 
 @dataclass(frozen=True)
 class FieldSpec:
     """One scene field as the schema describes it (SI units)."""
 
-    path: Path
+    path: FieldPath
     title: str
     description: str
     unit: str  # SI unit from the description ("" when dimensionless)
@@ -84,7 +86,7 @@ def _resolve(node: dict[str, Any]) -> tuple[dict[str, Any], bool]:
 
 
 @functools.cache
-def field_spec(path: Path) -> FieldSpec:
+def field_spec(path: FieldPath) -> FieldSpec:
     """The schema's description of the scene field at path, e.g. ("liquid", "density") or
     ("spawn", 0, "size", 1) (a component of a vector inherits the vector's text)."""
     node: dict[str, Any] = _schema()
@@ -153,7 +155,7 @@ class Problem:
     """Why the schema refused a change: where (loc, a path into the scene), what kind of
     problem (pydantic's type) and its context."""
 
-    loc: Path
+    loc: FieldPath
     kind: str
     ctx: dict[str, Any]
     message: str  # pydantic's message
@@ -172,57 +174,29 @@ class Problem:
         return f"{where}: {self.words()}" if where else self.words()
 
 
-class SceneEditor(QObject):
-    """The scene the window edits. Scenes are immutable: every change validates a new one.
+def edit_scene(scene: Scene, change: Callable[[dict], dict]) -> Scene | Problem:
+    """The scene with change applied to its data (a dict) and validated whole as a new Scene;
+    or, where the schema refuses the result, the schema's reason (scene itself is immutable)."""
+    data = scene.model_dump(mode="python")
+    try:
+        return Scene.model_validate(change(data))
+    except ValidationError as exc:
+        return Problem.of(exc)
 
-    ``changed(scene)`` is emitted after each accepted change; ``dirty`` tells whether the
-    scene differs from the one last loaded or saved.
-    """
 
-    changed = Signal(object)
-
-    def __init__(self, scene: Scene, parent: QObject | None = None):
-        super().__init__(parent)
-        self.scene = scene
-        self._saved = scene
-
-    @property
-    def dirty(self) -> bool:
-        return self.scene != self._saved
-
-    def mark_saved(self) -> None:
-        self._saved = self.scene
-
-    def replace(self, scene: Scene, *, saved: bool = False) -> None:
-        self.scene = scene
-        if saved:
-            self._saved = scene
-        self.changed.emit(scene)
-
-    def try_edit(self, change: Callable[[dict], dict]) -> Problem | None:
-        """Apply change to the scene's data (a dict) and validate the result as a Scene: on
-        success the new scene replaces the old (None is returned); otherwise nothing changes
-        and the schema's reason is returned."""
-        data = self.scene.model_dump(mode="python")
-        try:
-            scene = Scene.model_validate(change(data))
-        except ValidationError as exc:
-            return Problem.of(exc)
-        if scene != self.scene:
-            self.replace(scene)
-        return None
-
-    def try_set(self, path: Path, value: Any) -> Problem | None:
-        """Set one field (a path into the scene, as for :func:`field_spec`)."""
-        return self.try_edit(lambda data: set_path(data, path, value))
+def set_field(scene: Scene, path: FieldPath, value: Any) -> Scene | Problem:
+    """:func:`edit_scene` of one field (a path into the scene, as for :func:`field_spec`)."""
+    return edit_scene(scene, lambda data: set_path(data, path, value))
 
 
 __all__ = [
+    "FieldPath",
     "FieldSpec",
     "Problem",
-    "SceneEditor",
+    "edit_scene",
     "field_spec",
     "get_path",
+    "set_field",
     "set_path",
     "unit_of",
 ]
