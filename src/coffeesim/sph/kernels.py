@@ -67,7 +67,8 @@ _u = np.uintp
 # Pair helpers, inlined into the pair loops here and in the methods' *_kernels.py. A loop
 # that calls one computes exactly what it would with the expressions written out in its body,
 # in the same order, bit for bit: numba (without fastmath) does not reassociate floating-point
-# arithmetic, and what a loop leaves unused (a distance it does not need) is dropped.
+# arithmetic. gradient_sum, hot and in need of no distance, writes its offsets out: through
+# pair_offset its serial build kept 23 more instructions (494, against 471 written out).
 
 
 @njit(cache=True, inline="always")
@@ -146,8 +147,9 @@ def gradient_sum(x, xs, weights, offsets, indices, g, out):
         for kk in range(offsets[i], offsets[i + 1]):
             k = _u(kk)
             j = _u(indices[k])
-            dx, dy, dz, _ = pair_offset(xi, yi, zi, xs, j)
-            sx, sy, sz = add_scaled(sx, sy, sz, weights[j] * g[k], dx, dy, dz)
+            sx, sy, sz = add_scaled(
+                sx, sy, sz, weights[j] * g[k], xi - xs[j, 0], yi - xs[j, 1], zi - xs[j, 2]
+            )
         out[0, i] = sx
         out[1, i] = sy
         out[2, i] = sz
