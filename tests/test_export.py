@@ -322,7 +322,7 @@ def test_parse_frames():
 def test_parse_formats():
     assert parse_formats(["ply,vtk", "ply", "OBJ"]) == ("ply", "vtk", "obj")
     assert parse_formats(["surface-obj", "vtp"]) == ("obj", "vtk")
-    assert set(FORMATS) == {"ply", "vtk", "obj", "surface-ply"}
+    assert set(FORMATS) == {"ply", "vtk", "obj", "surface-ply", "usd"}
     with pytest.raises(ExportError, match="unknown export format 'stl'"):
         parse_formats(["ply,stl"])
     with pytest.raises(ExportError, match="no export format"):

@@ -261,10 +261,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     for name in result.formats:
         ext = FORMATS[name][0]
         series = " + vtk/particles.pvd" if name == "vtk" else ""
-        print(
-            f"  {name:12} {name}/frame_NNNNNN.{ext}{series}  "
-            f"({per_frame[name] * 1e3:.1f} ms/frame; {FORMATS[name][1]})"
-        )
+        where = "usd/run.usdc" if name == "usd" else f"{name}/frame_NNNNNN.{ext}{series}"
+        print(f"  {name:12} {where}  ({per_frame[name] * 1e3:.1f} ms/frame; {FORMATS[name][1]})")
     if result.objects:
         print(f"  {'objects':12} " + ", ".join(f"objects/{p.name}" for p in result.objects))
     return 0
@@ -327,7 +325,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     try:
         written = _render(
             run_dir, out, frames, args.size, args.camera, args.view, args.fps, args.quiet,
-            color_by=args.color, temperature_range=args.temperature_range,
+            color_by=args.color, temperature_range=args.temperature_range, engine=args.engine,
+            samples=args.samples, threads=args.threads,
         )  # fmt: skip
     except RenderError as exc:
         _error(str(exc))
@@ -399,7 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="FMT",
         help="ply (particles), vtk (particles, .vtp + .pvd), obj or surface-ply (surface "
-        "meshes); repeat or comma-separate for several",
+        "meshes), usd (the whole run as one USD stage); repeat or comma-separate for several",
     )
     export.add_argument("--out", help="output folder (default: DIR/export)")
     export.add_argument(
@@ -421,8 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     render.add_argument("--camera", choices=CAMERAS, default="three-quarter", help="camera preset")
     render.add_argument(
-        "--view", choices=VIEWS, default="particles", help="liquid as particles or its surface"
-    )
+        "--view", choices=VIEWS,
+        help="liquid as particles or its surface (default: particles; cycles draws the surface)",
+    )  # fmt: skip
     render.add_argument(
         "--color", choices=COLOR_BY, default="liquid",
         help="colour the liquid by its own colour or by its temperature (with a colour bar)",
@@ -437,6 +437,19 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument(
         "--fps", type=float, help="playback frames per second (default: the run's, real time)"
     )
+    render.add_argument(
+        "--engine", choices=("vtk", "cycles"), default="vtk",
+        help="vtk (default, fast) or cycles (Blender's path tracer, photoreal; needs "
+        'pip install "coffeesim[blender]")',
+    )  # fmt: skip
+    render.add_argument(
+        "--samples", type=int, metavar="N",
+        help="with --engine cycles: samples per pixel (default 32, denoised)",
+    )  # fmt: skip
+    render.add_argument(
+        "--threads", type=int, default=0, metavar="N",
+        help="with --engine cycles: CPU threads (default 0: every core)",
+    )  # fmt: skip
     render.add_argument("--quiet", action="store_true", help="no progress bar")
     render.set_defaults(func=cmd_render)
     gui = sub.add_parser("gui", help="open the window: edit a scene, simulate and watch it")

@@ -7,6 +7,7 @@ Layout of an export folder (default ``RUN_DIR/export``)::
     vtk/frame_000000.vtp        --format vtk: particles, VTK PolyData per frame ...
     vtk/particles.pvd           ... and the time series ParaView opens as an animation
     obj/frame_000000.obj        --format obj: liquid surface mesh per frame, OBJ
+    usd/run.usdc                --format usd: the whole run as one USD stage (export/usd.py)
     surface-ply/frame_000000.ply  --format surface-ply: liquid surface mesh per frame, PLY
     objects/objects.json        the scene's solids (cup, machine, table, tank): name, model,
     objects/cup.ply, cup.obj    material, files; one mesh each, PLY (ply, vtk, surface-ply)
@@ -65,11 +66,23 @@ FORMATS: Mapping[str, tuple[str, str]] = MappingProxyType(
         "vtk": ("vtp", "particles: VTK PolyData per frame + particles.pvd time series"),
         "obj": ("obj", "liquid surface: OBJ mesh per frame"),
         "surface-ply": ("ply", "liquid surface: binary PLY mesh per frame"),
+        "usd": ("usdc", "one USD stage: surface, particles, objects, materials, cameras"),
     }
 )
 _ALIASES = {"surface-obj": "obj", "vtp": "vtk"}
-_SURFACE_FORMATS = ("obj", "surface-ply")
-_OBJECT_EXT = {"ply": "ply", "vtk": "ply", "obj": "obj", "surface-ply": "ply"}
+_SURFACE_FORMATS = ("obj", "surface-ply", "usd")
+_OBJECT_EXT = {"ply": "ply", "vtk": "ply", "obj": "obj", "surface-ply": "ply", "usd": "ply"}
+USD_INSTALL = 'pip install "coffeesim[usd]" (Pixar\'s usd-core)'
+
+
+def _usd_available() -> bool:
+    try:
+        import pxr.Usd  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 _UNITS = {"length": "m", "time": "s", "velocity": "m/s", "density": "kg/m^3", "up": "+y"}
 
 
@@ -254,6 +267,17 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return normals
 
 
+def nearest_mean(points: np.ndarray, particles: np.ndarray, values: np.ndarray, k: int = 4):
+    """Per point (m, (v, 3)), the mean of its k nearest particles' values ((n, c) float32): a
+    colour or a temperature shades smoothly over a mix instead of taking one particle's."""
+    from scipy.spatial import cKDTree
+
+    k = min(k, len(particles))
+    _, idx = cKDTree(np.asarray(particles, dtype=np.float64)).query(points, k=k)
+    idx = np.asarray(idx).reshape(len(points), k)
+    return np.asarray(values, dtype=np.float32)[idx].mean(axis=1)
+
+
 def _write_objects(folder: Path, objects, exts: list[str]) -> list[Path]:
     from .obj import mesh_obj_bytes
     from .ply import mesh_ply_bytes
@@ -322,6 +346,8 @@ def export_run(
     nothing of this export is left on disk.
     """
     names = parse_formats(formats)
+    if "usd" in names and not _usd_available():
+        raise ExportError(f"--format usd needs Pixar's USD library: {USD_INSTALL}")
     try:
         cache = open_cache(run_dir)
         count = len(cache)
@@ -396,6 +422,11 @@ def _export_into(
     pvd_entries: list[tuple[float, str]] = []
     times: list[float] = []
     total = len(selected)
+    stage = None
+    if "usd" in names:
+        t0 = time.perf_counter()
+        stage = _open_stage(cache, staging / "usd" / STAGE_NAME, selected, spacing, objects)
+        seconds["usd"] += time.perf_counter() - t0
     if progress is not None:
         progress(0, total)
     for done, index in enumerate(selected, start=1):
@@ -413,6 +444,10 @@ def _export_into(
         stamp = (f"frame {index}, time {frame.time!r} s",)
         for n in names:
             t0 = time.perf_counter()
+            if n == "usd":
+                stage.write_frame(frame, surface)
+                seconds[n] += time.perf_counter() - t0
+                continue
             path = staging / n / frame_file(index, FORMATS[n][0])
             if n == "ply":
                 path.write_bytes(points_ply_bytes(frame))
@@ -430,6 +465,11 @@ def _export_into(
         if progress is not None:
             progress(done, total)
 
+    if stage is not None:
+        t0 = time.perf_counter()
+        stage.close()
+        seconds["usd"] += time.perf_counter() - t0
+        files["usd"].append(out / "usd" / STAGE_NAME)
     if "vtk" in names:
         (staging / "vtk" / PVD_FILE).write_text(pvd_text(pvd_entries), encoding="utf-8")
         files["vtk"].append(out / "vtk" / PVD_FILE)
@@ -453,7 +493,11 @@ def _export_into(
         "formats": {
             n: {
                 "folder": n,
-                "pattern": f"frame_%06d.{FORMATS[n][0]}",
+                **(
+                    {"stage": STAGE_NAME}
+                    if n == "usd"
+                    else {"pattern": f"frame_%06d.{FORMATS[n][0]}"}
+                ),
                 "what": FORMATS[n][1],
                 **({"series": PVD_FILE} if n == "vtk" else {}),
                 **({"particle_spacing": spacing} if n in _SURFACE_FORMATS else {}),
@@ -472,6 +516,24 @@ def _export_into(
         objects=tuple(out / OBJECTS_DIR / p.name for p in object_files),
         seconds=MappingProxyType(seconds),
     )
+
+
+STAGE_NAME = "run.usdc"
+
+
+def _open_stage(cache, path: Path, selected: range, spacing: float, objects):
+    """The USD stage writer for this export, its objects and cameras written: the cameras
+    frame the cup, the tank and where the liquid goes during the whole run, as coffeesim
+    render's do."""
+    from ..render.cameras import bounds_of, run_liquid_box, scene_box
+    from .usd import UsdStageWriter
+
+    info = {"source": cache.path.resolve(), "fps": cache.fps, "particle_spacing_m": spacing}
+    stage = UsdStageWriter(path, cache.fps, selected, spacing, info)
+    stage.write_objects(objects)
+    boxes = {o.name: bounds_of(o.vertices) for o in objects}
+    stage.write_cameras(scene_box(boxes, [run_liquid_box(cache)]), boxes)
+    return stage
 
 
 def _commit(staging: Path, out: Path, names: tuple[str, ...], earlier: list[str]) -> None:

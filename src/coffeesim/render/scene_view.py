@@ -20,7 +20,7 @@ import pyvista as pv
 
 from ..colors import linear_to_srgb8
 from ..sim.cache import SceneObject
-from .cameras import CAMERAS, TEMPERATURE_MAP, VIEW_ANGLE, VIEWS
+from .cameras import CAMERAS, TEMPERATURE_MAP, VIEWS, bounds_of, camera_pose, scene_box
 
 # How each material looks under the default light kit: a diffuse colour (sRGB), how shiny it is
 # and how transparent. Glass is mostly transparent with a strong, tight highlight; glazed
@@ -86,25 +86,6 @@ def _polydata(obj: SceneObject) -> pv.PolyData:
     return pv.PolyData(np.asarray(obj.vertices, dtype=np.float64), faces)
 
 
-def _union(boxes: Sequence[np.ndarray]) -> np.ndarray | None:
-    boxes = [b for b in boxes if b is not None]
-    if not boxes:
-        return None
-    stacked = np.stack(boxes)
-    return np.stack([stacked[:, 0].min(axis=0), stacked[:, 1].max(axis=0)])
-
-
-def bounds_of(points: np.ndarray, stray: float = 0.01) -> np.ndarray | None:
-    """Axis-aligned box [[lo], [hi]] [m] of points (n, 3) leaving out the outermost `stray`
-    fraction on each axis (a few splashed drops should not zoom the camera out); None for no
-    points."""
-    if len(points) == 0:
-        return None
-    p = np.asarray(points, dtype=np.float64)
-    q = stray if len(p) * stray >= 2 else 0.0
-    return np.quantile(p, [q, 1.0 - q], axis=0)
-
-
 class SceneView:
     """A PyVista view of one run: call :meth:`show_objects` once, then :meth:`show_frame` per
     frame, :meth:`set_camera` for a preset, and :meth:`image` for the picture.
@@ -158,13 +139,9 @@ class SceneView:
 
     def frame_scene(self, liquid_boxes: Sequence[np.ndarray | None] = ()) -> None:
         """Set what the whole-scene presets frame: the cup, the tank and the given liquid
-        bounds; the machine only when there is nothing else (it is context, not the subject)."""
-        box = _union([self.object_box("cup"), self.object_box("tank"), *liquid_boxes])
-        if box is None:
-            box = _union([self.object_box("machine")])
-        if box is None:
-            box = np.array([[-0.05, 0.0, -0.05], [0.05, 0.1, 0.05]])
-        self.scene_box = box
+        bounds; the machine only when there is nothing else (cameras.scene_box)."""
+        boxes = {o.name: bounds_of(o.vertices) for o in self.objects}
+        self.scene_box = scene_box(boxes, liquid_boxes)
 
     def show_frame(
         self,
@@ -219,33 +196,17 @@ class SceneView:
         """Look from a preset of CAMERAS at its target (call frame_scene first)."""
         if name not in CAMERAS:
             raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {name!r}")
-        preset = CAMERAS[name]
         if self.scene_box is None:
             self.frame_scene()
-        box = self.scene_box
-        if preset.target == "cup":
-            box = self.object_box("cup")
-            if box is None:
-                box = self.scene_box
-        centre = box.mean(axis=0)
-        radius = max(0.5 * float(np.linalg.norm(box[1] - box[0])), 1e-3)
-        d = np.asarray(preset.direction, dtype=np.float64)
-        d /= np.linalg.norm(d)
-        # The distance at which a sphere of that radius just fills the vertical field of view.
-        dist = preset.margin * radius / math.sin(math.radians(VIEW_ANGLE / 2))
+        pose = camera_pose(name, self.scene_box, self.object_box("cup"))
         cam = self.plotter.camera
-        cam.view_angle = VIEW_ANGLE
-        cam.focal_point = tuple(centre)
-        cam.position = tuple(centre + dist * d)
-        cam.up = preset.up
+        cam.view_angle = pose.view_angle
+        cam.focal_point = pose.focal_point
+        cam.position = pose.position
+        cam.up = pose.up
         self.plotter.reset_camera_clipping_range()
-        if name == "top":
-            # From above, a machine hides the cup: start the view just above the cup's rim
-            # (or the framed box), so what is higher (group head, spouts) is cut away.
-            cup = self.object_box("cup")
-            ceiling = cup[1][1] + 0.25 * (cup[1][1] - cup[0][1]) if cup is not None else box[1][1]
-            near = max(1e-4, cam.position[1] - max(ceiling, centre[1] + 1e-3))
-            cam.clipping_range = (near, cam.clipping_range[1])
+        if pose.near is not None:
+            cam.clipping_range = (pose.near, cam.clipping_range[1])
         self._camera = name
         if self._liquid_actor is not None:
             self._liquid_actor.prop.point_size = self._point_size()
@@ -280,12 +241,9 @@ class SceneView:
 def _vertex_values(vertices: np.ndarray, positions: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Per surface vertex, the mean of its 4 nearest particles' values (n, k): a colour or a
     temperature shades smoothly over a mix instead of taking one particle's."""
-    from scipy.spatial import cKDTree
+    from ..export.driver import nearest_mean
 
-    k = min(4, len(positions))
-    _, idx = cKDTree(np.asarray(positions, dtype=np.float64)).query(vertices, k=k)
-    idx = idx.reshape(len(vertices), k)
-    return np.asarray(values, dtype=np.float32)[idx].mean(axis=1)
+    return nearest_mean(vertices, positions, values, k=4)
 
 
 def _encoded(values: np.ndarray, scalars: ScalarColors | None) -> np.ndarray:
@@ -293,4 +251,4 @@ def _encoded(values: np.ndarray, scalars: ScalarColors | None) -> np.ndarray:
     return linear_to_srgb8(values) if scalars is None else values.ravel()
 
 
-__all__ = ["LOOKS", "ScalarColors", "SceneView", "bounds_of"]
+__all__ = ["LOOKS", "ScalarColors", "SceneView", "bounds_of"]  # bounds_of: from cameras

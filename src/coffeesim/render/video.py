@@ -19,13 +19,12 @@ import numpy as np
 
 from ..scene import SceneError, loads_scene
 from ..sim.cache import OutputError, RunCache, SceneObject, open_cache
-from .cameras import COLOR_BY
-from .scene_view import CAMERAS, VIEWS, ScalarColors, SceneView, bounds_of
+from .cameras import COLOR_BY, FOCUS_SAMPLES, run_liquid_box
+from .scene_view import CAMERAS, VIEWS, ScalarColors, SceneView
 
 FORMATS = {".mp4": "mp4", ".gif": "gif", ".png": "png"}
-FOCUS_SAMPLES = 12
-"""Frames of the run read up front to find where the liquid goes, so the camera frames the
-whole pour."""
+ENGINES = ("vtk", "cycles")
+"""The renderers: VTK through PyVista (the default, seconds a frame) and Blender's Cycles."""
 
 
 class RenderError(ValueError):
@@ -67,24 +66,53 @@ def render_run(
     frames: range | None = None,
     size: tuple[int, int] = (1280, 720),
     camera: str = "three-quarter",
-    view: str = "particles",
+    view: str | None = None,
     fps: float | None = None,
     color_by: str = "liquid",
     temperature_range: tuple[float, float] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    engine: str = "vtk",
+    samples: int | None = None,
+    threads: int = 0,
 ) -> list[Path]:
     """Render frames of the run in run_dir to output and return the files written.
 
     output: ``*.mp4``, ``*.gif``, a folder for stills named ``frame_000000.png`` by frame
     index, or a ``NAME.png`` (one frame: that file; several: ``NAME_000000.png`` beside it).
     frames: indices to render (default all the run has); size: (width, height) pixels;
-    camera: a CAMERAS preset; view: "particles" or "surface"; fps: playback rate (default the
+    camera: a CAMERAS preset; view: "particles" or "surface" (default: particles with VTK, the
+    surface with Cycles, which draws nothing else); fps: playback rate (default the
     run's frame rate, so the video plays in real time); color_by: "liquid" (its own colour)
     or "temperature" (a colour map with a colour bar, over temperature_range (low, high) [°C],
     default the range the run's frames span);
-    progress(done, total) is called after each frame.
+    progress(done, total) is called after each frame;
+    engine: "vtk" (the default: PyVista, fast) or "cycles" (Blender's path tracer through bpy,
+    render.cycles: refracting glass, subsurface ceramic, a liquid absorbing by its colour),
+    with samples per pixel (default cycles.DEFAULT_SAMPLES) and threads (0: every core).
     """
     fmt = output_format(output)
+    if engine not in ENGINES:
+        raise RenderError(f"engine must be one of {', '.join(ENGINES)} (got {engine!r})")
+    if view is None:
+        view = "surface" if engine == "cycles" else "particles"
+    if engine == "cycles":
+        from .cycles import BLENDER_INSTALL, bpy_available
+
+        if view != "surface":
+            raise RenderError("--engine cycles draws the liquid's surface: leave out --view")
+        if color_by != "liquid":
+            raise RenderError("--engine cycles shows the liquid's own colours: leave out --color")
+        if samples is not None and not 1 <= int(samples) <= 65536:
+            raise RenderError(f"samples must be between 1 and 65536 (got {samples})")
+        if not 0 <= int(threads) <= 1024:
+            raise RenderError(f"threads must be between 0 (every core) and 1024 (got {threads})")
+        if not bpy_available():
+            raise RenderError(
+                "--engine cycles needs Blender as a Python module (bpy), which is not installed "
+                f"here: {BLENDER_INSTALL}"
+            )
+    elif samples is not None or threads:
+        raise RenderError("--samples and --threads are for --engine cycles (VTK takes neither)")
     if camera not in CAMERAS:
         raise RenderError(f"camera must be one of {', '.join(CAMERAS)} (got {camera!r})")
     if view not in VIEWS:
@@ -119,6 +147,20 @@ def render_run(
         limits = _temperature_limits(cache, temperature_range)
     spacing = scene.simulation.particle_spacing
     objects = run_objects(cache)
+    out = Path(output)
+    if engine == "cycles":
+        from .cycles import DEFAULT_SAMPLES, cycles_images
+
+        n = DEFAULT_SAMPLES if samples is None else int(samples)
+        images = cycles_images(
+            cache, objects, indices, (width, height), camera, spacing, n, threads=threads
+        )
+        try:
+            if fmt == "png":
+                return _write_pngs(images, indices, out, progress)
+            return [_write_animation(images, len(indices), out, fmt, rate, progress)]
+        finally:
+            images.close()
     view_ = SceneView(size=(width, height))
     try:
         view_.show_objects(objects, spacing)
@@ -126,7 +168,6 @@ def render_run(
         view_.set_camera(camera)
         solids = objects if view == "surface" else ()
         images = (_picture(view_, cache, i, view, spacing, solids, limits) for i in indices)
-        out = Path(output)
         if fmt == "png":
             return _write_pngs(images, indices, out, progress)
         return [_write_animation(images, len(indices), out, fmt, rate, progress)]
@@ -137,9 +178,7 @@ def render_run(
 def frame_whole_run(view: SceneView, cache: RunCache) -> None:
     """Point the view's presets at where the liquid goes during the whole run (so a still and
     the video of the same run are framed alike), from FOCUS_SAMPLES frames spread over it."""
-    sample = np.unique(np.linspace(0, len(cache) - 1, FOCUS_SAMPLES).round().astype(int))
-    pooled = np.concatenate([cache[int(i)].positions for i in sample])
-    view.frame_scene([bounds_of(pooled)])
+    view.frame_scene([run_liquid_box(cache)])
 
 
 def _temperature_limits(cache: RunCache, given: tuple[float, float] | None) -> tuple[float, float]:

@@ -1,0 +1,131 @@
+"""``coffeesim render --engine cycles``: refused in one line (exit 2) without Blender's Python
+module or with options it does not take; with it, a real Cycles still of a tiny run, made by
+the command line in a child process (so Blender's bundled libraries stay out of the test
+session), shows the liquid in its colour and in the camera's place."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from coffeesim.cli import main
+from coffeesim.render import cycles
+from coffeesim.sim.cache import FrameWriter, SceneObject
+
+SCENE = "[simulation]\nparticle_spacing = 0.004\nfps = 10\n"
+
+
+def liquid_run(run_dir: Path, color) -> Path:
+    """Two frames of a 5 × 5 × 5 block of liquid of linear colour ``color`` standing in a box
+    cup of glazed ceramic on the table (y = 0), 4 mm spacing."""
+    cup = trimesh.creation.box(extents=(0.06, 0.005, 0.06))
+    cup.apply_translation((0.0, 0.0025, 0.0))
+    w = FrameWriter(run_dir, SCENE, fps=10)
+    w.write_objects(
+        [SceneObject("cup", "box", "ceramic", np.asarray(cup.vertices), np.asarray(cup.faces))]
+    )
+    grid = np.stack(np.meshgrid(*[np.arange(5)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    n = len(grid)
+    for k in range(2):
+        w.write_frame(
+            k / 10,
+            {
+                "positions": 0.004 * grid + [-0.008, 0.007, -0.008],
+                "velocities": np.zeros((n, 3)),
+                "densities": np.full(n, 1000.0),
+                "colors": np.tile(color, (n, 1)),
+                "ids": np.arange(n),
+            },
+        )
+    w.finish("finished")
+    return run_dir
+
+
+def one_line_error(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("coffeesim: error: "), err
+    assert "Traceback" not in err
+    return err
+
+
+def test_missing_bpy_says_how_to_install_exit_2(tmp_path, capsys, monkeypatch):
+    run = liquid_run(tmp_path / "run", (0.2, 0.1, 0.05))
+    monkeypatch.setattr(cycles, "bpy_available", lambda: False)
+    out = tmp_path / "still.png"
+    assert main(["render", str(run), "--engine", "cycles", "--out", str(out), "--quiet"]) == 2
+    err = one_line_error(capsys)
+    assert 'pip install "coffeesim[blender]"' in err and "bpy" in err
+    assert not out.exists()
+
+
+BAD = {
+    "particles": (["--engine", "cycles", "--view", "particles"], "draws the liquid's surface"),
+    "temperature": (["--engine", "cycles", "--color", "temperature"], "own colours"),
+    "no samples": (["--engine", "cycles", "--samples", "0"], "samples must be between 1"),
+    "negative threads": (["--engine", "cycles", "--threads", "-1"], "threads must be between"),
+    "samples for vtk": (["--samples", "8"], "are for --engine cycles"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_options_cycles_does_not_take_exit_2(case, tmp_path, capsys):
+    run = liquid_run(tmp_path / "run", (0.2, 0.1, 0.05))
+    argv, words = BAD[case]
+    out = tmp_path / "still.png"
+    assert main(["render", str(run), *argv, "--out", str(out), "--quiet"]) == 2
+    assert words in one_line_error(capsys)
+    assert not out.exists()
+
+
+def test_absorption_transmits_the_colour_through_its_depth():
+    for color in ((0.16, 0.05, 0.015), (0.9, 0.85, 0.7), (0.5, 0.5, 0.5)):
+        rgb, density = cycles.absorption(color)
+        sigma = density * (1.0 - np.asarray(rgb[:3]))  # Cycles' absorption coefficient, 1/m
+        np.testing.assert_allclose(np.exp(-sigma * cycles.ABSORPTION_DEPTH), color, rtol=1e-9)
+    assert cycles.milkiness(np.array([[0.16, 0.05, 0.015], [0.9, 0.85, 0.7]])).tolist() == [
+        0.0, 1.0,
+    ]  # fmt: skip
+
+
+needs_bpy = pytest.mark.skipif(
+    importlib.util.find_spec("bpy") is None,
+    reason="Blender as a Python module (bpy) is not installed: pip install -e '.[blender]'",
+)
+
+
+def cycles_still(run: Path, out: Path, *extra: str) -> np.ndarray:
+    import imageio.v2 as imageio
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    argv = [sys.executable, "-m", "coffeesim.cli", "render", str(run), "--engine", "cycles"]
+    argv += ["--frames", "1", "--size", "96x54", "--samples", "4", "--threads", "1"]
+    argv += ["--camera", "close-up", "--out", str(out), "--quiet", *extra]
+    done = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "rendered frames 1-1 (1)" in done.stdout
+    return np.asarray(imageio.imread(out))
+
+
+@needs_bpy
+def test_cycles_still_shows_the_liquid_in_its_colour(tmp_path):
+    red = cycles_still(liquid_run(tmp_path / "red", (0.8, 0.05, 0.03)), tmp_path / "red.png")
+    blue = cycles_still(liquid_run(tmp_path / "blue", (0.03, 0.1, 0.8)), tmp_path / "blue.png")
+    assert red.shape == blue.shape == (54, 96, 3)
+    # where the pictures differ is the liquid: red in one, blue in the other, in the middle of
+    # the picture (the close-up looks at the cup's centre, the liquid stands on it), and
+    # everywhere else (the cup, the world) the two agree
+    diff = np.abs(red.astype(float) - blue.astype(float)).sum(axis=2)
+    liquid = diff > 60
+    assert liquid.sum() > 30
+    r, b = red[liquid].astype(float).mean(axis=0), blue[liquid].astype(float).mean(axis=0)
+    assert r[0] - r[2] > 40 and b[2] - b[0] > 40, (r, b)
+    rows, cols = np.nonzero(liquid)
+    assert 54 / 4 < rows.mean() < 3 * 54 / 4 and 96 / 4 < cols.mean() < 3 * 96 / 4
+    assert diff[~liquid].mean() < 10
