@@ -1,12 +1,14 @@
 """Seconds per frame of each export format, on a run folder and on synthetic 100k-particle frames.
 
-    python benchmarks/export_speed.py [RUN_DIR] [--formats ply,vtk,obj,surface-ply] [--frames A-B]
+    python benchmarks/export_speed.py [RUN_DIR] [--formats ply,obj,usd,...] [--frames A-B]
 
 Without RUN_DIR only the synthetic run is measured: 5 frames of a 46 × 46 × 46 lattice block
 (97,336 particles at 1.5 mm, the default spacing) with a little noise, so the surface is a real
-one. Prints, per format, the wall time per frame of writing it (reading the frame from the cache
-and the surface reconstruction shared by obj and surface-ply are listed on their own) and the
-bytes per frame on disk.
+one. Prints, per format (default: ply, vtk, obj, surface-ply, usd), the wall time per frame of
+writing it (reading the frame from the cache and the surface reconstruction shared by obj,
+surface-ply and usd are listed on their own) and the bytes per frame on disk, and both for all
+the frames exported (usd writes one file: its bytes per frame are its size over the frames).
+``usd`` needs ``pip install -e '.[usd]'``.
 """
 
 from __future__ import annotations
@@ -61,14 +63,16 @@ def measure(run_dir: Path, formats: list[str], frames: str | None) -> None:
         for stage, s in per.items():
             folder = Path(tmp) / "out" / stage
             size = sum(p.stat().st_size for p in folder.iterdir()) / n if folder.is_dir() else 0
-            extra = f", {size / 1e6:.2f} MB/frame" if size else ""
-            print(f"  {stage:12} {s * 1e3:8.2f} ms/frame{extra}")
+            extra = f", {size / 1e6:.3f} MB/frame" if size else ""
+            whole = f"; all {n} frames: {s * n:.2f} s"
+            whole += f", {size * n / 1e6:.1f} MB" if size else ""
+            print(f"  {stage:12} {s * 1e3:8.2f} ms/frame{extra}{whole}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir", nargs="?")
-    ap.add_argument("--formats", default="ply,vtk,obj,surface-ply")
+    ap.add_argument("--formats", default="ply,vtk,obj,surface-ply,usd")
     ap.add_argument("--frames")
     args = ap.parse_args()
     formats = args.formats.split(",")

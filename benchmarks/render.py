@@ -1,12 +1,17 @@
 """Seconds per rendered frame at 1280x720 for the default scene, with particles and with
-surfaces.
+surfaces; with --cycles, seconds per Cycles still instead.
 
     python benchmarks/render.py [RUN_DIR] [--frames N]
+    python benchmarks/render.py [RUN_DIR] --cycles [--samples N] [--threads N] [--camera C]
 
 RUN_DIR is a finished run of the default scene (``coffeesim run --out RUN_DIR``); without it
 the default scene is simulated first into a temporary folder (about a minute). The figures are
 per frame over N frames spread over the run (default 30), for: drawing and reading back the
-picture, reconstructing the surface, and encoding the MP4.
+picture, reconstructing the surface, and encoding the MP4. --cycles renders the run's last
+frame through Blender's Cycles (``coffeesim render --engine cycles``, needs
+``pip install -e '.[blender]'``) at the default samples (or --samples), every core (or
+--threads), and prints the seconds of the whole still (scene set-up, surface, path tracing,
+denoising, PNG) and of its path tracing and denoising alone.
 """
 
 from __future__ import annotations
@@ -25,6 +30,10 @@ def main() -> None:
     parser.add_argument("run_dir", nargs="?", help="a run of the default scene")
     parser.add_argument("--frames", type=int, default=30)
     parser.add_argument("--size", default="1280x720")
+    parser.add_argument("--cycles", action="store_true", help="time a Cycles still instead")
+    parser.add_argument("--samples", type=int)
+    parser.add_argument("--threads", type=int, default=0)
+    parser.add_argument("--camera", default="close-up")
     args = parser.parse_args()
     width, height = (int(v) for v in args.size.split("x"))
 
@@ -41,6 +50,9 @@ def main() -> None:
         Simulation(default_scene()).run(run_dir)
         print(f"simulated the default scene in {time.perf_counter() - t:.1f} s -> {run_dir}")
     cache = open_cache(run_dir)
+    if args.cycles:
+        cycles_still(run_dir, cache, (width, height), args.samples, args.threads, args.camera)
+        return
     scene = loads_scene(cache.scene_toml)
     spacing = scene.simulation.particle_spacing
     picks = np.unique(np.linspace(0, len(cache) - 1, args.frames).round().astype(int))
@@ -101,6 +113,38 @@ def main() -> None:
             n = len(range(0, len(cache), 4))
             per = (time.perf_counter() - t) / n
             print(f"render_run to MP4, {view_name:9}: {per:.3f} s per frame over {n} frames")
+
+
+def cycles_still(run_dir, cache, size, samples, threads, camera) -> None:
+    import os
+
+    from coffeesim.render import cycles, render_run
+
+    last = len(cache) - 1
+    n = cycles.DEFAULT_SAMPLES if samples is None else samples
+    traced = []
+    real = cycles.CyclesScene.picture
+
+    def timed(self):
+        t = time.perf_counter()
+        try:
+            return real(self)
+        finally:
+            traced.append(time.perf_counter() - t)
+
+    cycles.CyclesScene.picture = timed
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        render_run(
+            run_dir, Path(tmp) / "still.png", frames=range(last, last + 1), size=size,
+            camera=camera, engine="cycles", samples=samples, threads=threads,
+        )  # fmt: skip
+        wall = time.perf_counter() - t
+    print(
+        f"Cycles still of frame {last}, {size[0]}x{size[1]}, {n} samples, camera {camera}, "
+        f"{threads or os.cpu_count()} threads: {wall:.1f} s in all, {traced[0]:.1f} s path "
+        f"tracing + denoising + PNG (load average {os.getloadavg()[0]:.1f})"
+    )
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ and the OpenPBR surface it follows in Blender 4+):
 - ceramic: the VTK look's glaze colour, a clear coat (the glaze) over a body with random-walk
   subsurface scattering (Christensen & Burley 2015) of 1.5 mm mean free path;
 - metal: brushed steel, metallic with roughness 0.3; plastic: dark and rough; wood: a wave
-  texture's rings between two browns;
+  texture's wavering bands (the grain) between two browns;
 - liquid: a water-like interface (IOR 1.34, Hale & Querry 1973) whose inside absorbs by the
   liquid's colour (Beer-Lambert: the absorption coefficient -ln(c)/d per channel makes a
   depth d = ``ABSORPTION_DEPTH`` of liquid transmit the colour c; Cycles' volume absorption).
@@ -31,7 +31,6 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import math
-import os
 import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -59,14 +58,17 @@ ABSORPTION_DEPTH = 0.025
 """m: the depth of liquid through which the transmitted light has the liquid's colour: about
 twice an espresso's depth in its cup, the way down to the bottom and back up."""
 
-MILKY = (0.12, 0.45)
+MILKY = (0.08, 0.40)
 """Linear luminances between which a liquid goes from absorbing (coffee: 0.02-0.06) to
 scattering (milk: 0.75): the blend of the two shaders is a smooth step over this range."""
 
 LIQUID_IOR = 1.34
 WORLD_COLORS = ("#f6f4f0", "#c9c4bc")  # sRGB, top and bottom, as the VTK view's background
-WORLD_STRENGTH = float(os.environ.get("CS_WS", 0.35))
-LIGHT_POWER = float(os.environ.get("CS_LP", 30.0))
+WORLD_STRENGTH = 0.35
+"""The world's light: with the key light, a white glaze just short of white in Standard view."""
+LIGHT_POWER = 10.0
+"""W per m² of the scene's extent squared: the key light's power, so that it lights a cup
+alike however large the scene around it is."""
 
 
 def bpy_available() -> bool:
@@ -254,10 +256,13 @@ class CyclesScene:
             )
         elif look == "wood":
             bsdf = self._principled(tree, **{"Roughness": 0.55})
-            rings = tree.nodes.new("ShaderNodeTexWave")
-            rings.wave_type = "RINGS"
-            rings.inputs["Scale"].default_value = 12.0
-            rings.inputs["Distortion"].default_value = 6.0
+            rings = tree.nodes.new("ShaderNodeTexWave")  # the grain: bands along x, wavering
+            rings.wave_type = "BANDS"
+            rings.bands_direction = "X"
+            rings.inputs["Scale"].default_value = 6.0
+            rings.inputs["Distortion"].default_value = 12.0
+            rings.inputs["Detail"].default_value = 4.0
+            rings.inputs["Detail Scale"].default_value = 1.5
             ramp = tree.nodes.new("ShaderNodeValToRGB")
             ramp.color_ramp.elements[0].color = _linear((0.42, 0.27, 0.15))
             ramp.color_ramp.elements[1].color = colour
