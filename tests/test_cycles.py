@@ -129,3 +129,19 @@ def test_cycles_still_shows_the_liquid_in_its_colour(tmp_path):
     rows, cols = np.nonzero(liquid)
     assert 54 / 4 < rows.mean() < 3 * 54 / 4 and 96 / 4 < cols.mean() < 3 * 96 / 4
     assert diff[~liquid].mean() < 10
+
+
+def test_a_failed_cycles_render_is_a_render_error():
+    """bpy reports a failed render as a RuntimeError: it becomes one line, not a traceback."""
+    from types import SimpleNamespace
+
+    from coffeesim.render import RenderError
+
+    def render(write_still):
+        raise RuntimeError("Error: Cannot write a single file with an animation format\n")
+
+    scene = cycles.CyclesScene.__new__(cycles.CyclesScene)
+    scene.scene = SimpleNamespace(render=SimpleNamespace(filepath=""))
+    scene.bpy = SimpleNamespace(ops=SimpleNamespace(render=SimpleNamespace(render=render)))
+    with pytest.raises(RenderError, match=r"^Cycles could not render the picture: Error: Cannot"):
+        scene.picture()

@@ -243,3 +243,35 @@ def test_missing_usd_library_is_one_line_exit_2(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "coffeesim[usd]" in err and "usd-core" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_an_array_a_later_frame_lacks_is_empty_there(tmp_path):
+    run = tmp_path / "run"
+    w = FrameWriter(run, "[simulation]\nparticle_spacing = 0.004\nfps = 10\n", fps=10)
+    w.write_objects([box_object("cup", (0.0, -0.031, 0.0), (0.06, 0.06, 0.06), "ceramic")])
+    first = frame_arrays(0, 27)
+    later = {k: v for k, v in frame_arrays(1, 27).items() if k != "temperature"}
+    w.write_frame(0.0, first)
+    w.write_frame(0.1, later)
+    w.finish("finished")
+    export_run(run, tmp_path / "out", ["usd"])
+    stage = Usd.Stage.Open(str(tmp_path / "out" / "usd" / "run.usdc"))
+    primvars = UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/run/particles"))
+    temperature = primvars.GetPrimvar("temperature")
+    stored = open_cache(run)[0].extra["temperature"]  # float32, as the frame cache keeps it
+    np.testing.assert_array_equal(np.asarray(temperature.Get(0)), stored)
+    assert len(temperature.Get(1)) == 0  # not frame 0's values held over
+    assert len(primvars.GetPrimvar("density").Get(1)) == 27
+
+
+def test_a_save_usd_refuses_is_an_os_error(tmp_path):
+    import shutil
+
+    from coffeesim.export.usd import UsdStageWriter
+
+    folder = tmp_path / "gone"
+    folder.mkdir()
+    writer = UsdStageWriter(folder / "run.usdc", 10.0, range(0, 2), 0.004, {})
+    shutil.rmtree(folder)
+    with pytest.raises(OSError, match=r"cannot save the USD stage .*run\.usdc"):
+        writer.write_objects([box_object("cup", (0.0, 0.0, 0.0), (0.1, 0.1, 0.1), "glass")])

@@ -267,6 +267,10 @@ class UsdStageWriter:
                 primvar = self._particle_vars.CreatePrimvar(name, kind, UsdGeom.Tokens.vertex)
             vt = _vec3f(values) if kind == Sdf.ValueTypeNames.Color3fArray else _floats(values)
             primvar.Set(vt, t)
+        for primvar in self._particle_vars.GetAuthoredPrimvars():
+            # an array an earlier frame had and this one lacks: empty here, not held over
+            if primvar.GetPrimvarName() not in arrays:
+                primvar.Set(_floats(np.zeros(0)), t)
         self.save()
 
     # -- file -----------------------------------------------------------------------------------

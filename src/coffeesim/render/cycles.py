@@ -374,11 +374,17 @@ class CyclesScene:
         """Render the scene: (height, width, 3) uint8 sRGB."""
         import imageio.v2 as imageio
 
+        from .video import RenderError
+
         with tempfile.TemporaryDirectory(prefix="coffeesim-cycles-") as tmp:
             path = Path(tmp) / "still.png"
             self.scene.render.filepath = str(path)
-            self.bpy.ops.render.render(write_still=True)
-            return np.asarray(imageio.imread(path))[..., :3]
+            try:
+                self.bpy.ops.render.render(write_still=True)
+                return np.asarray(imageio.imread(path))[..., :3]
+            except (RuntimeError, OSError) as exc:  # bpy reports its errors as RuntimeError
+                reason = " ".join(str(exc).split()) or type(exc).__name__
+                raise RenderError(f"Cycles could not render the picture: {reason}") from None
 
     def close(self) -> None:
         self.bpy.ops.wm.read_factory_settings(use_empty=True)
