@@ -134,16 +134,19 @@ def cycles_still(run_dir, cache, size, samples, threads, camera) -> None:
 
     cycles.CyclesScene.picture = timed
     with tempfile.TemporaryDirectory() as tmp:
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         render_run(
             run_dir, Path(tmp) / "still.png", frames=range(last, last + 1), size=size,
             camera=camera, engine="cycles", samples=samples, threads=threads,
         )  # fmt: skip
-        wall = time.perf_counter() - t
+        wall, cpu = time.perf_counter() - t, time.process_time() - cpu
+    # CPU seconds (every thread of this process) tell what the still costs when other jobs
+    # share the cores and stretch the wall time.
     print(
         f"Cycles still of frame {last}, {size[0]}x{size[1]}, {n} samples, camera {camera}, "
-        f"{threads or os.cpu_count()} threads: {wall:.1f} s in all, {traced[0]:.1f} s path "
-        f"tracing + denoising + PNG (load average {os.getloadavg()[0]:.1f})"
+        f"{threads or os.cpu_count()} threads: {wall:.1f} s in all ({cpu:.1f} CPU s), "
+        f"{traced[0]:.1f} s path tracing + denoising + PNG (load average "
+        f"{os.getloadavg()[0]:.1f} at the end)"
     )
 
 

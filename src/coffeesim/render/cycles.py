@@ -50,7 +50,8 @@ __all__ = [
 
 DEFAULT_SAMPLES = 16
 """Path-traced samples per pixel by default: with OpenImageDenoise, a 1280x720 still of the
-default scene's end frame in about 35 s on this 2-core machine (benchmarks/README.md)."""
+default scene's end frame costs 97 CPU seconds on this 2-core machine, under the issue's two
+minutes when the two cores are free (benchmarks/README.md)."""
 
 BLENDER_INSTALL = 'pip install "coffeesim[blender]"'
 
@@ -139,6 +140,7 @@ class CyclesScene:
         bpy.ops.wm.read_factory_settings(use_empty=True)
         # Cycles' own module exists once bpy has loaded its add-on.
         import _cycles
+
         scene = bpy.context.scene
         self.scene = scene
         scene.render.engine = "CYCLES"
@@ -147,6 +149,10 @@ class CyclesScene:
         scene.cycles.use_denoising = bool(_cycles.with_openimagedenoise)
         if _cycles.with_openimagedenoise:
             scene.cycles.denoiser = "OPENIMAGEDENOISE"
+            # OpenImageDenoise's "high" quality took 14-19 s of a 640x360 still on one busy
+            # core, "balanced" (its network for previews) about 5 s; the stills looked alike.
+            scene.cycles.denoising_prefilter = "ACCURATE"
+            scene.cycles.denoising_quality = "BALANCED"
         # Enough transmission bounces for light through a glass wall, into the liquid and out
         # through the far wall; few diffuse and glossy ones (they cost most, show least), and
         # no caustics (noise that denoising cannot remove at these sample counts).
@@ -322,6 +328,10 @@ class CyclesScene:
         tree.links.new(ramp.outputs["Result"], gradient.inputs["Fac"])
         tree.links.new(gradient.outputs["Color"], bg.inputs["Color"])
         tree.links.new(bg.outputs["Background"], out.inputs["Surface"])
+        # A smooth gradient needs no detailed importance map (1024 px by default: about 3 s of
+        # set-up per picture here).
+        world.cycles.sampling_method = "MANUAL"
+        world.cycles.sample_map_resolution = 64
         self.scene.world = world
 
     def _light(self, objects: Sequence) -> None:
@@ -417,4 +427,3 @@ def cycles_images(
             yield scene.picture()
     finally:
         scene.close()
-
