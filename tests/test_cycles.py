@@ -1,7 +1,8 @@
 """``coffeesim render --engine cycles``: refused in one line (exit 2) without Blender's Python
 module or with options it does not take; with it, a real Cycles still of a tiny run, made by
 the command line in a child process (so Blender's bundled libraries stay out of the test
-session), shows the liquid in its colour and in the camera's place."""
+session), shows the liquid (its surface, or its particles) in its colour and in the camera's
+place."""
 
 from __future__ import annotations
 
@@ -66,7 +67,6 @@ def test_missing_bpy_says_how_to_install_exit_2(tmp_path, capsys, monkeypatch):
 
 
 BAD = {
-    "particles": (["--engine", "cycles", "--view", "particles"], "draws the liquid's surface"),
     "temperature": (["--engine", "cycles", "--color", "temperature"], "own colours"),
     "no samples": (["--engine", "cycles", "--samples", "0"], "samples must be between 1"),
     "negative threads": (["--engine", "cycles", "--threads", "-1"], "threads must be between"),
@@ -114,9 +114,12 @@ def cycles_still(run: Path, out: Path, *extra: str) -> np.ndarray:
 
 
 @needs_bpy
-def test_cycles_still_shows_the_liquid_in_its_colour(tmp_path):
-    red = cycles_still(liquid_run(tmp_path / "red", (0.8, 0.05, 0.03)), tmp_path / "red.png")
-    blue = cycles_still(liquid_run(tmp_path / "blue", (0.03, 0.1, 0.8)), tmp_path / "blue.png")
+@pytest.mark.parametrize("view", ["surface", "particles"])
+def test_cycles_still_shows_the_liquid_in_its_colour(view, tmp_path):
+    red_run = liquid_run(tmp_path / "red", (0.8, 0.05, 0.03))
+    blue_run = liquid_run(tmp_path / "blue", (0.03, 0.1, 0.8))
+    red = cycles_still(red_run, tmp_path / "red.png", "--view", view)
+    blue = cycles_still(blue_run, tmp_path / "blue.png", "--view", view)
     assert red.shape == blue.shape == (54, 96, 3)
     # where the pictures differ is the liquid: red in one, blue in the other, in the middle of
     # the picture (the close-up looks at the cup's centre, the liquid stands on it), and

@@ -421,7 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--camera", choices=CAMERAS, default="three-quarter", help="camera preset")
     render.add_argument(
         "--view", choices=VIEWS,
-        help="liquid as particles or its surface (default: particles; cycles draws the surface)",
+        help="liquid as particles or its surface (default: particles; surface with cycles)",
     )  # fmt: skip
     render.add_argument(
         "--color", choices=COLOR_BY, default="liquid",

@@ -187,6 +187,7 @@ class CyclesScene:
         liquid_mesh = bpy.data.meshes.new("liquid")
         liquid_mesh.materials.append(self._liquid_material())
         self.liquid = self._link("liquid", liquid_mesh)
+        self.particles = None
         cam = bpy.data.cameras.new("camera")
         cam.sensor_fit = "VERTICAL"
         self.camera = self._link("camera", cam)
@@ -380,6 +381,49 @@ class CyclesScene:
             self.absorb.inputs["Color"].default_value = colour
             self.absorb.inputs["Density"].default_value = density
 
+    def set_particles(self, positions, colors, radius: float) -> None:
+        """The particles as spheres of ``radius`` m (Cycles' point clouds, made from a mesh's
+        vertices by a Mesh to Points geometry-nodes modifier), each in its linear RGB colour,
+        shaded opaque as the VTK view's are (a sphere a millimetre across absorbs nothing)."""
+        bpy = self.bpy
+        if self.particles is None:
+            self.particles = self._link("particles", bpy.data.meshes.new("particles"))
+            group = bpy.data.node_groups.new("mesh_to_points", "GeometryNodeTree")
+            group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+            group.interface.new_socket(
+                "Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry"
+            )
+            into, out = group.nodes.new("NodeGroupInput"), group.nodes.new("NodeGroupOutput")
+            self._to_points = group.nodes.new("GeometryNodeMeshToPoints")
+            # the points do not take the mesh's materials: they get theirs here
+            material = group.nodes.new("GeometryNodeSetMaterial")
+            material.inputs["Material"].default_value = self._particle_material()
+            group.links.new(into.outputs[0], self._to_points.inputs["Mesh"])
+            group.links.new(self._to_points.outputs["Points"], material.inputs["Geometry"])
+            group.links.new(material.outputs["Geometry"], out.inputs[0])
+            self.particles.modifiers.new("points", "NODES").node_group = group
+        self._to_points.inputs["Radius"].default_value = float(radius)
+        mesh = self.particles.data
+        mesh.clear_geometry()
+        p = np.ascontiguousarray(positions, dtype=np.float32).reshape(-1, 3)
+        mesh.vertices.add(len(p))
+        mesh.vertices.foreach_set("co", p.ravel())
+        mesh.update()
+        if len(p):
+            rgba = np.ones((len(p), 4), dtype=np.float32)
+            rgba[:, :3] = colors
+            attr = mesh.attributes.new("displayColor", "FLOAT_COLOR", "POINT")
+            attr.data.foreach_set("color", rgba.ravel())
+
+    def _particle_material(self):
+        mat, tree, out = self._nodes("particles")
+        attr = tree.nodes.new("ShaderNodeAttribute")
+        attr.attribute_name = "displayColor"
+        bsdf = self._principled(tree, **{"Roughness": 0.25, "IOR": LIQUID_IOR})
+        tree.links.new(attr.outputs["Color"], bsdf.inputs["Base Color"])
+        tree.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+        return mat
+
     def picture(self) -> np.ndarray:
         """Render the scene: (height, width, 3) uint8 sRGB."""
         import imageio.v2 as imageio
@@ -402,13 +446,16 @@ class CyclesScene:
 
 def cycles_images(
     cache, objects, indices: range, size, camera: str, spacing: float, samples: int,
-    threads: int = 0,
+    threads: int = 0, view: str = "surface",
 ) -> Iterator[np.ndarray]:  # fmt: skip
     """The pictures of frames ``indices`` of the run in ``cache`` through camera preset
-    ``camera``, framed as coffeesim render frames the run (its liquid over the whole run)."""
+    ``camera``, framed as coffeesim render frames the run (its liquid over the whole run);
+    ``view`` "surface" (the reconstructed surface) or "particles" (spheres 1.15 spacings
+    across, as the VTK view draws them)."""
     from ..export.driver import nearest_mean
     from ..export.surface import reconstruct_surface
     from .cameras import bounds_of, camera_pose, run_liquid_box, scene_box
+    from .scene_view import PARTICLE_SIZE
 
     boxes = {o.name: bounds_of(o.vertices) for o in objects}
     framed = scene_box(boxes, [run_liquid_box(cache)])
@@ -417,13 +464,15 @@ def cycles_images(
         scene.set_camera(camera_pose(camera, framed, boxes.get("cup")))
         for i in indices:
             frame = cache[i]
-            if frame.count:
+            if view == "particles":
+                scene.set_particles(frame.positions, frame.colors, 0.5 * PARTICLE_SIZE * spacing)
+            elif frame.count:
                 mesh = reconstruct_surface(frame.positions, spacing, solids=tuple(objects))
                 v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
                 colours = nearest_mean(v, frame.positions, frame.colors) if len(v) else v
+                scene.set_liquid(v, f, colours)
             else:
-                v, f, colours = np.zeros((0, 3)), np.zeros((0, 3), int), np.zeros((0, 3))
-            scene.set_liquid(v, f, colours)
+                scene.set_liquid(np.zeros((0, 3)), np.zeros((0, 3), int), np.zeros((0, 3)))
             yield scene.picture()
     finally:
         scene.close()

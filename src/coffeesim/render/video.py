@@ -81,7 +81,7 @@ def render_run(
     index, or a ``NAME.png`` (one frame: that file; several: ``NAME_000000.png`` beside it).
     frames: indices to render (default all the run has); size: (width, height) pixels;
     camera: a CAMERAS preset; view: "particles" or "surface" (default: particles with VTK, the
-    surface with Cycles, which draws nothing else); fps: playback rate (default the
+    surface with Cycles); fps: playback rate (default the
     run's frame rate, so the video plays in real time); color_by: "liquid" (its own colour)
     or "temperature" (a colour map with a colour bar, over temperature_range (low, high) [°C],
     default the range the run's frames span);
@@ -98,8 +98,6 @@ def render_run(
     if engine == "cycles":
         from .cycles import BLENDER_INSTALL, bpy_available
 
-        if view != "surface":
-            raise RenderError("--engine cycles draws the liquid's surface: leave out --view")
         if color_by != "liquid":
             raise RenderError("--engine cycles shows the liquid's own colours: leave out --color")
         if samples is not None and not 1 <= int(samples) <= 65536:
@@ -153,8 +151,9 @@ def render_run(
 
         n = DEFAULT_SAMPLES if samples is None else int(samples)
         images = cycles_images(
-            cache, objects, indices, (width, height), camera, spacing, n, threads=threads
-        )
+            cache, objects, indices, (width, height), camera, spacing, n, threads=threads,
+            view=view,
+        )  # fmt: skip
         try:
             if fmt == "png":
                 return _write_pngs(images, indices, out, progress)
