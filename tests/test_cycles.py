@@ -6,7 +6,6 @@ place."""
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import subprocess
 import sys
@@ -16,6 +15,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from blender_python import bpy_missing
 from coffeesim.cli import main
 from coffeesim.render import cycles
 from coffeesim.sim.cache import FrameWriter, SceneObject
@@ -94,10 +94,7 @@ def test_absorption_transmits_the_colour_through_its_depth():
     ]  # fmt: skip
 
 
-needs_bpy = pytest.mark.skipif(
-    importlib.util.find_spec("bpy") is None,
-    reason="Blender as a Python module (bpy) is not installed: pip install -e '.[blender]'",
-)
+needs_bpy = pytest.mark.skipif(bpy_missing() is not None, reason=bpy_missing() or "")
 
 
 def cycles_still(run: Path, out: Path, *extra: str) -> np.ndarray:
@@ -148,3 +145,14 @@ def test_a_failed_cycles_render_is_a_render_error():
     scene.bpy = SimpleNamespace(ops=SimpleNamespace(render=SimpleNamespace(render=render)))
     with pytest.raises(RenderError, match=r"^Cycles could not render the picture: Error: Cannot"):
         scene.picture()
+
+
+def test_bpy_that_cannot_load_is_one_line_exit_2(tmp_path, capsys, monkeypatch):
+    run = liquid_run(tmp_path / "run", (0.2, 0.1, 0.05))
+    monkeypatch.setattr(cycles, "bpy_available", lambda: True)
+    monkeypatch.setitem(sys.modules, "bpy", None)  # import bpy now raises ImportError
+    out = tmp_path / "still.png"
+    assert main(["render", str(run), "--engine", "cycles", "--out", str(out), "--quiet"]) == 2
+    err = one_line_error(capsys)
+    assert "bpy) is installed but cannot load" in err and "system-deps.sh" in err
+    assert not out.exists()

@@ -5,13 +5,13 @@ material and the cameras. Blender runs in a child process, so that its own bundl
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
 
 import pytest
 
+from blender_python import bpy_missing
 from coffeesim.export import export_run
 from coffeesim.render.cameras import CAMERAS
 from test_export import make_run
@@ -19,12 +19,8 @@ from test_export import make_run
 pytest.importorskip(
     "pxr", reason="Pixar's USD library (usd-core) is not installed: pip install -e '.[usd]'"
 )
-if importlib.util.find_spec("bpy") is None:
-    pytest.skip(
-        "Blender as a Python module (bpy) is not installed: pip install -e '.[blender]' "
-        "(bpy wheels exist for Python 3.11 on Linux x86-64, macOS and Windows)",
-        allow_module_level=True,
-    )
+if bpy_missing() is not None:
+    pytest.skip(bpy_missing(), allow_module_level=True)
 
 IMPORT = """
 import json, sys

@@ -132,9 +132,16 @@ class CyclesScene:
         samples: int = DEFAULT_SAMPLES,
         threads: int = 0,
     ):
-        import bpy
-        from mathutils import Matrix
+        from .video import RenderError
 
+        try:
+            import bpy
+            from mathutils import Matrix
+        except ImportError as exc:  # installed, but a library it links to is missing
+            raise RenderError(
+                f"Blender's Python module (bpy) is installed but cannot load: {exc} (on Debian, "
+                "bash .ci/system-deps.sh installs the X libraries it needs)"
+            ) from None
         self.bpy = bpy
         self._Matrix = Matrix
         bpy.ops.wm.read_factory_settings(use_empty=True)
