@@ -275,3 +275,33 @@ def test_a_save_usd_refuses_is_an_os_error(tmp_path):
     shutil.rmtree(folder)
     with pytest.raises(OSError, match=r"cannot save the USD stage .*run\.usdc"):
         writer.write_objects([box_object("cup", (0.0, 0.0, 0.0), (0.1, 0.1, 0.1), "glass")])
+
+
+def test_stage_of_a_real_short_run(tmp_path):
+    """A simulated settling espresso (its cup, machine, table and tank): every particle and
+    every solid is on the stage, and the surface holds the particles."""
+    from pathlib import Path
+
+    from coffeesim.scene import load_scene
+    from coffeesim.sim.simulation import Simulation
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "still_espresso.toml"
+    scene = load_scene(path)
+    short = scene.simulation.model_copy(update={"duration": 2.0 / scene.simulation.fps})
+    Simulation(scene.model_copy(update={"simulation": short}), base_dir=path.parent).run(
+        tmp_path / "run"
+    )
+    cache = open_cache(tmp_path / "run")
+    export_run(tmp_path / "run", None, ["usd"])
+    stage = Usd.Stage.Open(str(tmp_path / "run" / "export" / "usd" / "run.usdc"))
+    points = UsdGeom.Points(stage.GetPrimAtPath("/run/particles"))
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/run/liquid"))
+    for frame in cache:
+        assert len(points.GetPointsAttr().Get(frame.index)) == frame.count > 1000
+        v = np.asarray(mesh.GetPointsAttr().Get(frame.index))
+        lo, hi = frame.positions.min(axis=0), frame.positions.max(axis=0)
+        assert np.all(v.min(axis=0) <= lo + 0.004) and np.all(v.max(axis=0) >= hi - 0.004)
+        extent = np.asarray(mesh.GetExtentAttr().Get(frame.index))
+        np.testing.assert_allclose(extent, [v.min(axis=0), v.max(axis=0)], atol=1e-7)
+    names = {p.GetName() for p in stage.GetPrimAtPath("/run/objects").GetChildren()}
+    assert names == {o.name for o in cache.objects()} and "tank" in names
