@@ -35,7 +35,15 @@ for f in range(scene.frame_start, scene.frame_end + 1):
     scene.frame_set(f)
     counts[f] = len(liquid.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.vertices)
 cup = bpy.data.objects["cup"]
+scene.frame_set(scene.frame_end)
+shown = liquid.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+liquid_material = bpy.data.materials["liquid"].node_tree
 print(json.dumps({
+    "liquid_attributes": sorted(shown.attributes.keys()),
+    "liquid_shader": sorted(
+        (link.from_node.type, getattr(link.from_node, "attribute_name", ""), link.to_socket.name)
+        for link in liquid_material.links
+    ),
     "result": sorted(result),
     "frames": [scene.frame_start, scene.frame_end],
     "counts": counts,
@@ -73,6 +81,9 @@ def test_stage_opens_in_blender(tmp_path):
     assert got["counts"] == want
     assert want["0"] == 0 and len(set(want.values())) == 4  # the count changes every frame
     assert got["cup_materials"] == ["ceramic"]
+    # the liquids' mix colour arrives as a vertex colour that the liquid's material reads
+    assert "displayColor" in got["liquid_attributes"]
+    assert ["ATTRIBUTE", "displayColor", "Base Color"] in got["liquid_shader"]
     assert "BSDF_PRINCIPLED" in got["cup_shader"]  # UsdPreviewSurface as Blender's Principled
     assert set(got["cameras"]) == {name.replace("-", "_") for name in CAMERAS}
     # Blender's camera sees the preset's 30° vertical field of view
