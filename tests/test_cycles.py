@@ -89,9 +89,33 @@ def test_absorption_transmits_the_colour_through_its_depth():
         rgb, density = cycles.absorption(color)
         sigma = density * (1.0 - np.asarray(rgb[:3]))  # Cycles' absorption coefficient, 1/m
         np.testing.assert_allclose(np.exp(-sigma * cycles.ABSORPTION_DEPTH), color, rtol=1e-9)
-    assert cycles.milkiness(np.array([[0.16, 0.05, 0.015], [0.9, 0.85, 0.7]])).tolist() == [
-        0.0, 1.0,
-    ]  # fmt: skip
+    # water, coffee and espresso clear; skimmed and whole milk milky; between, a smooth step
+    water, coffee, espresso, skimmed, milk = 0.001, 0.01, 0.05, 0.5, 1.0
+    got = cycles.milkiness([water, coffee, espresso, 0.175, skimmed, milk])
+    np.testing.assert_allclose(got, [0.0, 0.0, 0.0, 0.5, 1.0, 1.0], atol=1e-12)
+
+
+def test_scattering_follows_the_fractions():
+    from coffeesim.scene import loads_scene
+    from coffeesim.sim.cache import Frame
+
+    latte = loads_scene((Path(__file__).parents[1] / "examples" / "latte.toml").read_text())
+    liquids = latte.liquids()
+    assert [liq.name for liq in liquids] == ["espresso", "milk"]
+    n = 3
+    fractions = {
+        "fraction_espresso": np.array([1.0, 0.5, 0.0]),
+        "fraction_milk": np.array([0.0, 0.5, 1.0]),
+    }
+    frame = Frame(
+        0, 0.0, np.zeros((n, 3)), np.zeros((n, 3)), np.ones(n), np.ones((n, 3)), np.arange(n),
+        fractions,
+    )  # fmt: skip
+    np.testing.assert_allclose(cycles.particle_scattering(frame, liquids), [0.05, 0.525, 1.0])
+    one = Frame(
+        0, 0.0, np.zeros((n, 3)), np.zeros((n, 3)), np.ones(n), np.ones((n, 3)), np.arange(n)
+    )
+    np.testing.assert_allclose(cycles.particle_scattering(one, liquids[1:]), [1.0, 1.0, 1.0])
 
 
 needs_bpy = pytest.mark.skipif(bpy_missing() is not None, reason=bpy_missing() or "")

@@ -12,15 +12,16 @@ Materials (Blender's Principled BSDF, after Burley 2012 "Physically-based shadin
 and the OpenPBR surface it follows in Blender 4+):
 
 - glass: full transmission at IOR 1.5, no roughness: it refracts what is behind and inside;
-- ceramic: the VTK look's glaze colour, a clear coat (the glaze) over a body with random-walk
-  subsurface scattering (Christensen & Burley 2015) of 1.5 mm mean free path;
+- ceramic: the VTK look's glaze colour, a clear coat (the glaze) over a body with subsurface
+  scattering (Burley's diffusion profile, Christensen & Burley 2015) over 1.5 mm;
 - metal: brushed steel, metallic with roughness 0.3; plastic: dark and rough; wood: a wave
   texture's wavering bands (the grain) between two browns;
 - liquid: a water-like interface (IOR 1.34, Hale & Querry 1973) whose inside absorbs by the
   liquid's colour (Beer-Lambert: the absorption coefficient -ln(c)/d per channel makes a
   depth d = ``ABSORPTION_DEPTH`` of liquid transmit the colour c; Cycles' volume absorption).
-  Light, scattering liquids (milk, a latte's mix) are drawn by subsurface scattering instead,
-  blended per vertex by the colour's luminance, so the mix in a cup shades between them.
+  Scattering liquids (milk, a latte's mix) are drawn by subsurface scattering instead,
+  blended per vertex by how much the liquid there scatters (the presets' ``scattering``,
+  whole milk 1, mixed by the particles' fractions), so the mix in a cup shades between them.
 
 Lighting: a soft studio world (the VTK view's background colours) and one large area light
 above and in front. The denoiser is OpenImageDenoise (Intel) when the build has it.
@@ -46,6 +47,8 @@ __all__ = [
     "CyclesScene",
     "bpy_available",
     "cycles_images",
+    "milkiness",
+    "particle_scattering",
 ]
 
 DEFAULT_SAMPLES = 16
@@ -59,9 +62,10 @@ ABSORPTION_DEPTH = 0.025
 """m: the depth of liquid through which the transmitted light has the liquid's colour: about
 twice an espresso's depth in its cup, the way down to the bottom and back up."""
 
-MILKY = (0.08, 0.40)
-"""Linear luminances between which a liquid goes from absorbing (coffee: 0.02-0.06) to
-scattering (milk: 0.75): the blend of the two shaders is a smooth step over this range."""
+MILKY = (0.05, 0.3)
+"""Scattering strengths (the liquid presets' ``scattering``, whole milk 1) between which a
+liquid goes from clear and absorbing (water 0.001, coffee 0.01, espresso 0.05) to scattering
+(skimmed milk 0.5, milk 1): the two shaders blend by a smooth step over this range."""
 
 LIQUID_IOR = 1.34
 WORLD_COLORS = ("#f6f4f0", "#c9c4bc")  # sRGB, top and bottom, as the VTK view's background
@@ -98,14 +102,23 @@ def absorption(color) -> tuple[tuple[float, float, float, float], float]:
     return (float(rgb[0]), float(rgb[1]), float(rgb[2]), 1.0), density
 
 
-def _luminance(rgb: np.ndarray) -> np.ndarray:
-    return np.asarray(rgb, dtype=np.float64) @ np.array([0.2126, 0.7152, 0.0722])
-
-
-def milkiness(rgb: np.ndarray) -> np.ndarray:
-    """Per colour (n, 3) linear, 0 for an absorbing liquid, 1 for a scattering one (MILKY)."""
-    x = np.clip((_luminance(rgb) - MILKY[0]) / (MILKY[1] - MILKY[0]), 0.0, 1.0)
+def milkiness(scattering: np.ndarray) -> np.ndarray:
+    """Per scattering strength, 0 for a clear, absorbing liquid, 1 for a milky one (MILKY)."""
+    x = np.clip((np.asarray(scattering, float) - MILKY[0]) / (MILKY[1] - MILKY[0]), 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+def particle_scattering(frame, liquids: Sequence) -> np.ndarray:
+    """Each particle's scattering strength (n,): its liquids' (scene.Liquid ``scattering``)
+    weighted by its ``fraction_<liquid>`` arrays, or the one liquid's when the frame has none."""
+    from ..sph.mixing_cleary1999 import liquid_array_names
+
+    names = liquid_array_names(liquids)
+    strength = np.array([liq.scattering for liq in liquids], dtype=np.float64)
+    if len(liquids) > 1 and all(name in frame.extra for name in names):
+        fractions = np.stack([np.asarray(frame.extra[name], float) for name in names], axis=1)
+        return fractions @ strength
+    return np.full(frame.count, strength[0])
 
 
 def _look_at(position, focal_point, up) -> np.ndarray:
@@ -370,8 +383,9 @@ class CyclesScene:
         cam.data.clip_start = pose.near if pose.near is not None else 1e-3
         cam.data.clip_end = 100.0
 
-    def set_liquid(self, vertices, faces, colors) -> None:
-        """The liquid's surface (vertices m, faces) with a linear RGB colour per vertex."""
+    def set_liquid(self, vertices, faces, colors, milky) -> None:
+        """The liquid's surface (vertices m, faces) with a linear RGB colour and a
+        :func:`milkiness` per vertex."""
         mesh = self._mesh("liquid", vertices, faces, mesh=self.liquid.data)
         n = len(mesh.vertices)
         if n:
@@ -380,9 +394,9 @@ class CyclesScene:
             attr = mesh.attributes.new("displayColor", "FLOAT_COLOR", "POINT")
             attr.data.foreach_set("color", rgba.ravel())
             milk = mesh.attributes.new("milkiness", "FLOAT", "POINT")
-            milk.data.foreach_set("value", milkiness(colors).astype(np.float32))
+            milk.data.foreach_set("value", np.asarray(milky, dtype=np.float32))
             # the volume absorbs by the colour of the absorbing (not milky) liquid
-            weight = 1.0 - milkiness(colors)
+            weight = 1.0 - np.asarray(milky, dtype=np.float64)
             dark = (colors * weight[:, None]).sum(axis=0) / max(weight.sum(), 1e-9)
             colour, density = absorption(dark if weight.sum() > 1e-6 else colors.mean(axis=0))
             self.absorb.inputs["Color"].default_value = colour
@@ -453,12 +467,12 @@ class CyclesScene:
 
 def cycles_images(
     cache, objects, indices: range, size, camera: str, spacing: float, samples: int,
-    threads: int = 0, view: str = "surface",
+    liquids: Sequence, threads: int = 0, view: str = "surface",
 ) -> Iterator[np.ndarray]:  # fmt: skip
     """The pictures of frames ``indices`` of the run in ``cache`` through camera preset
     ``camera``, framed as coffeesim render frames the run (its liquid over the whole run);
     ``view`` "surface" (the reconstructed surface) or "particles" (spheres 1.15 spacings
-    across, as the VTK view draws them)."""
+    across, as the VTK view draws them); ``liquids``: the scene's (Scene.liquids())."""
     from ..export.driver import nearest_mean
     from ..export.surface import reconstruct_surface
     from .cameras import bounds_of, camera_pose, run_liquid_box, scene_box
@@ -477,9 +491,12 @@ def cycles_images(
                 mesh = reconstruct_surface(frame.positions, spacing, solids=tuple(objects))
                 v, f = np.asarray(mesh.vertices), np.asarray(mesh.faces)
                 colours = nearest_mean(v, frame.positions, frame.colors) if len(v) else v
-                scene.set_liquid(v, f, colours)
+                scattering = particle_scattering(frame, liquids)[:, None]
+                milky = milkiness(nearest_mean(v, frame.positions, scattering)[:, 0])
+                scene.set_liquid(v, f, colours, milky)
             else:
-                scene.set_liquid(np.zeros((0, 3)), np.zeros((0, 3), int), np.zeros((0, 3)))
+                empty = np.zeros((0, 3))
+                scene.set_liquid(empty, np.zeros((0, 3), int), empty, np.zeros(0))
             yield scene.picture()
     finally:
         scene.close()

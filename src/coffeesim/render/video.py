@@ -151,8 +151,8 @@ def render_run(
 
         n = DEFAULT_SAMPLES if samples is None else int(samples)
         images = cycles_images(
-            cache, objects, indices, (width, height), camera, spacing, n, threads=threads,
-            view=view,
+            cache, objects, indices, (width, height), camera, spacing, n, scene.liquids(),
+            threads=threads, view=view,
         )  # fmt: skip
         try:
             if fmt == "png":
