@@ -305,3 +305,16 @@ def test_stage_of_a_real_short_run(tmp_path):
         np.testing.assert_allclose(extent, [v.min(axis=0), v.max(axis=0)], atol=1e-7)
     names = {p.GetName() for p in stage.GetPrimAtPath("/run/objects").GetChildren()}
     assert names == {o.name for o in cache.objects()} and "tank" in names
+
+
+def test_usd_own_validators_find_no_error(usd_export):
+    """Every validator usd-core registers (stage metadata, material bindings, shader inputs
+    against their definitions, encapsulation, attribute types, ...) passes the stage."""
+    validation = pytest.importorskip(
+        "pxr.UsdValidation", reason="this usd-core has no UsdValidation (added in 24.11)"
+    )
+    _, out, _ = usd_export
+    registry = validation.ValidationRegistry()
+    context = validation.ValidationContext(registry.GetOrLoadAllValidators())
+    errors = context.Validate(Usd.Stage.Open(str(out / "usd" / "run.usdc")))
+    assert [f"{e.GetName()}: {e.GetMessage()}" for e in errors] == []

@@ -159,7 +159,8 @@ class UsdStageWriter:
         if display_color:
             reader = UsdShade.Shader.Define(self.stage, f"{path}/display_color")
             reader.CreateIdAttr("UsdPrimvarReader_float3")
-            reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set("displayColor")
+            # a string since USD 20.11 (UsdPreviewSurface spec), a token before
+            reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("displayColor")
             out = reader.CreateOutput("result", Sdf.ValueTypeNames.Float3)
             colour.ConnectToSource(out)
         else:
