@@ -103,6 +103,15 @@ class FluidParameters:
         return 10.0 * self.expected_speed
 
 
+def lattice_particle_mass(
+    params: FluidParameters, kernel: str, rest_density: float | None = None
+) -> float:
+    """Rest mass [kg] that gives a cubic lattice at the spacing exactly the rest density
+    (the liquid's, or the one given, in kg/m^3), summed with the density kernel named."""
+    rho0 = params.rest_density if rest_density is None else rest_density
+    return rho0 / lattice_density_sum(params.spacing, params.h, kernel)
+
+
 @dataclass
 class StepInfo:
     """What one step did: dt [s], the active time-step limit, solver iterations and errors."""
@@ -190,11 +199,8 @@ class Solver:
 
     # -- set-up -------------------------------------------------------------------------------
     def particle_mass(self, rest_density: float | None = None) -> float:
-        """Rest mass [kg] that gives a cubic lattice at the spacing exactly the rest density
-        (the liquid's, or the one given, in kg/m^3)."""
-        p = self.params
-        rho0 = p.rest_density if rest_density is None else rest_density
-        return rho0 / lattice_density_sum(p.spacing, p.h, self.kernel)
+        """Rest mass [kg] of a particle of this solver's kernel (``lattice_particle_mass``)."""
+        return lattice_particle_mass(self.params, self.kernel, rest_density)
 
     def rest_densities(self, state: ParticleState) -> np.ndarray:
         """Each particle's rest density [kg/m^3]: the state's ``rest_density`` field where
