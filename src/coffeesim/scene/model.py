@@ -8,26 +8,44 @@ Vectors are lists of exactly 2 or 3 finite numbers.
 Checks that involve more than one key (a smoothing length against the spacing, a tank's max
 against its min, the keys a spawn shape needs) raise a ``scene_field`` error whose context names
 the key, so that :mod:`coffeesim.scene.io` can point at it.
+
+The tables are defined by section: :mod:`coffeesim.scene.values` (value types), ``liquid``
+([liquid], [[spawn]], [[pour]]), ``solids`` ([tank], [table], [cup], [machine], [assets]);
+this module holds the run's settings ([simulation], [physics], [output]) and the
+:class:`Scene` of them all, and every name stays importable from here.
 """
 
 from __future__ import annotations
 
 from pathlib import PurePosixPath, PureWindowsPath
-from typing import Annotated, Any, Literal
+from typing import Annotated
 
-from pydantic import (
-    AllowInfNan,
-    BaseModel,
-    BeforeValidator,
-    ConfigDict,
-    Field,
-    Strict,
-    field_validator,
-    model_validator,
+from pydantic import Field, model_validator
+
+from coffeesim.scene.liquid import Liquid, LiquidSettings, PourSettings, SpawnBlock
+from coffeesim.scene.solids import (
+    AssetSettings,
+    CupSettings,
+    MachineSettings,
+    TableSettings,
+    TankSettings,
 )
-from pydantic_core import PydanticCustomError
-
-from coffeesim.scene.presets import LIQUID_PRESETS, ROASTS, preset_names
+from coffeesim.scene.values import (
+    FIELD_ERROR,
+    Flag,
+    Fraction,
+    Integer,
+    Number,
+    Positive,
+    RoastName,
+    SceneTable,
+    SolverName,
+    Text,
+    Vec2,
+    Vec3,
+    field_error,
+    not_blank,
+)
 
 __all__ = [
     "FIELD_ERROR",
@@ -50,57 +68,8 @@ __all__ = [
     "Vec3",
 ]
 
-#: Error type of cross-key checks; its context holds ``field`` (the key) and ``message``.
-FIELD_ERROR = "scene_field"
 
-SolverName = Literal["classic", "wcsph", "dfsph"]
-RoastName = Literal["light", "medium", "medium-dark", "dark", "very-dark"]
-
-# Strict so that a bool or a string is never taken for a number; pydantic still accepts an int.
-Number = Annotated[float, Strict(), AllowInfNan(False)]
-Integer = Annotated[int, Strict()]
-Text = Annotated[str, Strict()]
-Flag = Annotated[bool, Strict()]
-Positive = Annotated[Number, Field(gt=0.0)]
-Fraction = Annotated[Number, Field(ge=0.0, le=1.0)]
-LiquidTemperature = Annotated[Number, Field(ge=0.0, le=100.0)]
-SolidTemperature = Annotated[Number, Field(ge=-40.0, le=200.0)]
-
-
-def _vector_of(n: int):
-    """A before-validator giving one clear message for a vector of the wrong shape."""
-    example = "[x, y, z]" if n == 3 else "[x, z]"
-
-    def check(value: Any) -> Any:
-        if not isinstance(value, list | tuple) or len(value) != n:
-            raise PydanticCustomError(
-                "vector_shape",
-                "must be a list of {n} numbers {example}",
-                {"n": n, "example": example},
-            )
-        return value
-
-    return BeforeValidator(check)
-
-
-Vec3 = Annotated[tuple[Number, Number, Number], _vector_of(3)]
-Vec2 = Annotated[tuple[Number, Number], _vector_of(2)]
-PositiveVec3 = Annotated[tuple[Positive, Positive, Positive], _vector_of(3)]
-PositiveVec2 = Annotated[tuple[Positive, Positive], _vector_of(2)]
-Color = Annotated[tuple[Fraction, Fraction, Fraction], _vector_of(3)]
-
-
-def _field_error(field: str, message: str) -> PydanticCustomError:
-    return PydanticCustomError(
-        FIELD_ERROR, "{field}: {message}", {"field": field, "message": message}
-    )
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-
-class SimulationSettings(_Model):
+class SimulationSettings(SceneTable):
     """[simulation]: solver, time range, resolution and solver tolerances."""
 
     solver: SolverName = Field(
@@ -181,13 +150,13 @@ class SimulationSettings(_Model):
     def _check_ranges(self) -> SimulationSettings:
         h, s = self.smoothing_length, self.particle_spacing
         if h is not None and not s < h <= 5.0 * s:
-            raise _field_error(
+            raise field_error(
                 "smoothing_length",
                 f"must be greater than particle_spacing ({s!r}) and at most "
                 f"5 × particle_spacing ({5.0 * s!r}) (got {h!r})",
             )
         if not self.min_time_step < self.max_time_step:
-            raise _field_error(
+            raise field_error(
                 "min_time_step",
                 f"must be less than max_time_step ({self.max_time_step!r}) "
                 f"(got {self.min_time_step!r})",
@@ -200,390 +169,6 @@ class SimulationSettings(_Model):
         if self.smoothing_length is not None:
             return self.smoothing_length
         return 2.0 * self.particle_spacing
-
-
-class Liquid(_Model):
-    """A resolved liquid: a preset with the scene's overrides and roast applied."""
-
-    name: str = Field(description="Name of the preset the liquid started from.")
-    density: Positive = Field(description="Rest density, in kg/m³.")
-    viscosity: Annotated[Number, Field(ge=0.0)] = Field(description="Dynamic viscosity, in Pa·s.")
-    surface_tension: Annotated[Number, Field(ge=0.0)] = Field(
-        description="Surface tension, in N/m."
-    )
-    color: Color = Field(description="Linear RGB colour, each channel in [0, 1].")
-    scattering: Positive = Field(
-        1.0, description="Relative light-scattering strength (whole milk 1), for colour mixing."
-    )
-    is_coffee: bool = Field(description="True for coffee-type liquids (colour follows the roast).")
-    temperature: Number | None = Field(
-        None, description="Temperature the preset values hold at, in °C (None: unknown)."
-    )
-    thermal_conductivity: Positive = Field(
-        0.598, description="Thermal conductivity, in W/(m K) (default: water at 20 °C)."
-    )
-    heat_capacity: Positive = Field(
-        4182.0, description="Isobaric specific heat capacity, in J/(kg K) (default: water)."
-    )
-    viscosity_activation: Positive | None = Field(
-        None,
-        description="Arrhenius temperature E/R of the viscosity, in K; None: the viscosity "
-        "follows water's ratio with temperature.",
-    )
-
-
-class LiquidSettings(_Model):
-    """[liquid]: a preset, optional overrides of its values, and the roast of a coffee."""
-
-    preset: Text = Field("water", description="Name of a liquid preset (see coffeesim presets).")
-    density: Annotated[Number, Field(ge=100.0, le=20000.0)] | None = Field(
-        None, description="Override of the rest density, in kg/m³ (100 to 20000)."
-    )
-    viscosity: Annotated[Number, Field(ge=0.0, le=1e4)] | None = Field(
-        None, description="Override of the dynamic viscosity, in Pa·s (0 to 1e4)."
-    )
-    surface_tension: Annotated[Number, Field(ge=0.0, le=1.0)] | None = Field(
-        None, description="Override of the surface tension, in N/m (0 to 1)."
-    )
-    color: Color | None = Field(
-        None,
-        description="Override of the colour, linear RGB each in [0, 1]; wins over the roast.",
-    )
-    roast: RoastName = Field(
-        "medium",
-        description="Roast level, which sets the colour of a coffee-type liquid "
-        "(no effect on other liquids).",
-    )
-    scattering: Annotated[Number, Field(gt=0.0, le=100.0)] | None = Field(
-        None,
-        description="Override of how strongly the liquid scatters light, relative to whole "
-        "milk (1); it sets how a mix looks (Kubelka-Munk): milk 1, espresso 0.05, coffee 0.01.",
-    )
-    temperature: LiquidTemperature | None = Field(
-        None,
-        description="Temperature of the liquid at t = 0 and of pours of it, in °C (0 to 100); "
-        "the preset's values are shifted to it by the laws in coffeesim.sph.liquid_properties. "
-        "Unset: the preset's temperature, and no heat transfer unless [physics] heat = true.",
-    )
-    thermal_conductivity: Annotated[Number, Field(gt=0.0, le=10.0)] | None = Field(
-        None, description="Override of the thermal conductivity, in W/(m K)."
-    )
-    heat_capacity: Annotated[Number, Field(ge=100.0, le=20000.0)] | None = Field(
-        None, description="Override of the specific heat capacity, in J/(kg K)."
-    )
-
-    @field_validator("preset")
-    @classmethod
-    def _known_preset(cls, name: str) -> str:
-        if name not in LIQUID_PRESETS:
-            raise PydanticCustomError(
-                "unknown_preset",
-                "unknown preset {name}; valid presets: {valid}",
-                {"name": f'"{name}"', "valid": preset_names()},
-            )
-        return name
-
-    def resolve(self) -> Liquid:
-        """The liquid this table describes: preset values, then overrides, then the roast."""
-        preset = LIQUID_PRESETS[self.preset]
-        if self.color is not None:
-            color = self.color
-        elif preset.coffee:
-            color = ROASTS[self.roast]
-        else:
-            color = preset.color
-        return Liquid(
-            name=preset.name,
-            density=preset.density if self.density is None else self.density,
-            viscosity=preset.viscosity if self.viscosity is None else self.viscosity,
-            surface_tension=(
-                preset.surface_tension if self.surface_tension is None else self.surface_tension
-            ),
-            color=color,
-            scattering=preset.scattering if self.scattering is None else self.scattering,
-            is_coffee=preset.coffee,
-            temperature=preset.temperature,
-            thermal_conductivity=(
-                preset.thermal_conductivity
-                if self.thermal_conductivity is None
-                else self.thermal_conductivity
-            ),
-            heat_capacity=preset.heat_capacity
-            if self.heat_capacity is None
-            else self.heat_capacity,
-            viscosity_activation=preset.viscosity_activation,
-        )
-
-    @property
-    def start_temperature(self) -> float:
-        """Temperature of this liquid when it enters the scene, in °C: ``temperature``, or the
-        preset's (the temperature its values hold at) when unset."""
-        if self.temperature is not None:
-            return self.temperature
-        return LIQUID_PRESETS[self.preset].temperature
-
-
-class TankSettings(_Model):
-    """[tank]: an optional axis-aligned box container."""
-
-    min: Vec3 = Field(description="Lower corner of the box interior, in m.")
-    max: Vec3 = Field(
-        description="Upper corner of the box interior, in m; above min on every axis."
-    )
-    open_top: Flag = Field(True, description="True: no lid, liquid may leave through the top.")
-    restitution: Fraction = Field(
-        0.1, description="Fraction of the normal speed kept on a wall hit (dimensionless, 0 to 1)."
-    )
-    friction: Number = Field(
-        1.0,
-        ge=0.0,
-        le=10.0,
-        description="Wall friction as a multiple of the liquid's viscosity "
-        "(dimensionless; 0 = free slip).",
-    )
-
-    @model_validator(mode="after")
-    def _check_box(self) -> TankSettings:
-        for axis, lo, hi in zip("xyz", self.min, self.max, strict=True):
-            if not hi > lo:
-                raise _field_error(
-                    "max",
-                    f"must be greater than min on every axis, but on {axis} "
-                    f"max {hi!r} <= min {lo!r}",
-                )
-        return self
-
-
-class TableSettings(_Model):
-    """[table]: the table top, the plane y = 0 under everything."""
-
-    enabled: Flag = Field(True, description="True: the table top y = 0 is a solid boundary.")
-    size: PositiveVec2 = Field(
-        (1.0, 1.0),
-        description="Extents of the table top along x and z, centred on the origin, in m.",
-    )
-    restitution: Fraction = Field(
-        0.1, description="Fraction of the normal speed kept on a hit (dimensionless, 0 to 1)."
-    )
-    friction: Number = Field(
-        1.0,
-        ge=0.0,
-        le=10.0,
-        description="Friction as a multiple of the liquid's viscosity "
-        "(dimensionless; 0 = free slip).",
-    )
-
-
-class SpawnBlock(_Model):
-    """[[spawn]]: liquid present at t = 0, a box or a cylinder (axis along y)."""
-
-    shape: Literal["box", "cylinder"] = Field(
-        "box",
-        description='"box" (takes size) or "cylinder" (takes radius and height, axis along y).',
-    )
-    distribution: Literal["uniform", "random"] = Field(
-        "uniform",
-        description='"uniform": lattice at particle_spacing; "random": uniformly random positions.',
-    )
-    center: Vec3 = Field(description="Centre of the shape, in m.")
-    size: PositiveVec3 | None = Field(
-        None, description="Box only: full extents along x, y, z, in m."
-    )
-    radius: Positive | None = Field(None, description="Cylinder only: radius, in m.")
-    height: Positive | None = Field(None, description="Cylinder only: height along y, in m.")
-    velocity: Vec3 = Field((0.0, 0.0, 0.0), description="Initial velocity, in m/s.")
-    count: Annotated[Integer, Field(gt=0)] | None = Field(
-        None, description="Exact particle count (mainly for random); unset: from the spacing."
-    )
-
-    @model_validator(mode="after")
-    def _check_shape(self) -> SpawnBlock:
-        if self.shape == "box":
-            if self.size is None:
-                raise _field_error("size", 'required for shape "box"')
-            for key in ("radius", "height"):
-                if getattr(self, key) is not None:
-                    raise _field_error(key, 'not allowed for shape "box" (a box takes size)')
-        else:
-            for key in ("radius", "height"):
-                if getattr(self, key) is None:
-                    raise _field_error(key, 'required for shape "cylinder"')
-            if self.size is not None:
-                raise _field_error(
-                    "size", 'not allowed for shape "cylinder" (a cylinder takes radius and height)'
-                )
-        return self
-
-
-class _PlacedModel(_Model):
-    """What a cup and a machine share: a model, where it stands, and its wall material."""
-
-    position: Vec3 | None = Field(
-        None, description="Where the model's origin goes, in m (see the table's default)."
-    )
-    rotation: Vec3 = Field(
-        (0.0, 0.0, 0.0),
-        description="Rotation about x, then y, then z, in degrees (applied after scale).",
-    )
-    scale: Annotated[Number, Field(gt=0.0, le=1000.0)] = Field(
-        1.0, description="Uniform scale of the model (dimensionless; 0.001 for a file in mm)."
-    )
-    restitution: Fraction = Field(
-        0.1, description="Fraction of the normal speed kept on a hit (dimensionless, 0 to 1)."
-    )
-    friction: Number = Field(
-        1.0,
-        ge=0.0,
-        le=10.0,
-        description="Friction as a multiple of the liquid's viscosity "
-        "(dimensionless; 0 = free slip).",
-    )
-    material: Literal["auto", "ceramic", "glass", "metal", "plastic"] = Field(
-        "auto",
-        description='How the model looks in renders; "auto": the built-in glass is glass, '
-        "other cups ceramic, machines metal.",
-    )
-
-    @field_validator("model", check_fields=False)
-    @classmethod
-    def _model_given(cls, value: str) -> str:
-        if not value.strip():
-            raise PydanticCustomError("blank_model", "must not be empty")
-        return value
-
-
-class CupSettings(_PlacedModel):
-    """[cup]: the cup the liquid goes into."""
-
-    model: Text = Field(
-        "espresso-cup",
-        description='A built-in cup ("espresso-cup", "cup", "mug", "glass"), "none", or a mesh '
-        "file (OBJ, STL, PLY, GLB) by path or by name in the [assets] folder. The model's "
-        "origin is the centre of its base.",
-    )
-    fill: Fraction = Field(
-        0.0,
-        description="Fraction of the cup's capacity filled with the liquid, at rest, at t = 0 "
-        "(dimensionless, 0 to 1).",
-    )
-    temperature: SolidTemperature | None = Field(
-        None,
-        description="Temperature of the cup at t = 0, in °C (-40 to 200); the liquid warms or "
-        "cools it and the air cools it from outside. Unset: [physics] air_temperature.",
-    )
-    heat_capacity: Annotated[Number, Field(gt=0.0, le=1e7)] | None = Field(
-        None,
-        description="Heat capacity of the whole cup, in J/K. Unset: its model's volume times "
-        "its material's density and specific heat (ceramic 2,400 kg/m³ and 1,050 J/(kg K), "
-        "glass 2,500 and 840, metal 7,900 and 500, plastic 900 and 1,700): about 300 J/K for "
-        "the mug. A very large value (1e7) holds the cup at its temperature.",
-    )
-
-
-class MachineSettings(_PlacedModel):
-    """[machine]: the coffee machine the pours come from."""
-
-    model: Text = Field(
-        "espresso",
-        description='A built-in machine ("espresso", "drip"), "none", or a mesh file (OBJ, STL, '
-        "PLY, GLB) by path or by name in the [assets] folder (a user model has no spouts: "
-        "give each [[pour]] its position, direction and diameter).",
-    )
-
-
-class PourSettings(_Model):
-    """[[pour]]: a stream of liquid from a nozzle at a set flow rate."""
-
-    spout: Annotated[Integer, Field(ge=1)] | None = Field(
-        None,
-        description="Which spout of the machine, counting from 1; unset: all of them, sharing "
-        "the flow rate. Not used when position is given.",
-    )
-    position: Vec3 | None = Field(
-        None, description="Centre of the nozzle opening, in m; unset: the machine's spout."
-    )
-    direction: Vec3 | None = Field(
-        None,
-        description="Direction of the stream (normalised by coffeesim); with position only, "
-        "unset: straight down.",
-    )
-    diameter: Positive | None = Field(
-        None, description="Nozzle diameter, in m; required with position (unset: the spout's)."
-    )
-    flow_rate: Annotated[Number, Field(gt=0.0, le=1e-3)] = Field(
-        2.0e-6,
-        description="Volume flow of the whole pour, in m³/s (2e-6 = 2 ml/s; at most 1 l/s).",
-    )
-    start: Annotated[Number, Field(ge=0.0)] = Field(
-        0.0, description="When the pour starts, in s of simulated time."
-    )
-    stop: Positive | None = Field(
-        None, description="When it stops, in s; unset: at the end of the run."
-    )
-    liquid: Text | LiquidSettings | None = Field(
-        None,
-        description='What is poured: a liquid preset name (e.g. "milk"; a coffee takes the '
-        "[liquid] roast), or a full liquid table like [liquid]. Unset: the [liquid]. A liquid "
-        "other than the [liquid] makes a mixing scene (see [physics] mixing).",
-    )
-    temperature: LiquidTemperature | None = Field(
-        None,
-        description="Temperature of the poured liquid, in °C (0 to 100). Unset: its liquid's "
-        "temperature.",
-    )
-
-    @field_validator("liquid")
-    @classmethod
-    def _known_liquid(cls, value):
-        if isinstance(value, str) and value not in LIQUID_PRESETS:
-            raise PydanticCustomError(
-                "unknown_preset",
-                "unknown preset {name}; valid presets: {valid}",
-                {"name": f'"{value}"', "valid": preset_names()},
-            )
-        return value
-
-    def liquid_settings(self, scene_liquid: LiquidSettings) -> LiquidSettings:
-        """The liquid table this pour pours, given the scene's [liquid]."""
-        if self.liquid is None:
-            return scene_liquid
-        if isinstance(self.liquid, str):
-            if self.liquid == scene_liquid.preset:
-                return scene_liquid
-            return LiquidSettings(preset=self.liquid, roast=scene_liquid.roast)
-        return self.liquid
-
-    @model_validator(mode="after")
-    def _check_pour(self) -> PourSettings:
-        if self.stop is not None and not self.stop > self.start:
-            raise _field_error(
-                "stop", f"must be later than start ({self.start!r}) (got {self.stop!r})"
-            )
-        if self.position is not None:
-            if self.diameter is None:
-                raise _field_error("diameter", "required when position is given")
-            if self.spout is not None:
-                raise _field_error(
-                    "spout", "not allowed with position (the pour comes from position)"
-                )
-        elif self.direction is not None or self.diameter is not None:
-            key = "direction" if self.direction is not None else "diameter"
-            raise _field_error(
-                key, "needs position as well (unset: the machine's spout gives all three)"
-            )
-        if self.direction is not None and sum(c * c for c in self.direction) < 1e-12:
-            raise _field_error("direction", "must not be the zero vector")
-        return self
-
-
-class AssetSettings(_Model):
-    """[assets]: where mesh files named in [cup] and [machine] are looked for."""
-
-    dir: Text = Field(
-        "models",
-        description="Folder, relative to the scene file, searched for a model given by name "
-        '(e.g. model = "my-cup" finds models/my-cup.obj, .stl, .ply or .glb).',
-    )
 
 
 def is_contained_path(value: str) -> bool:
@@ -599,25 +184,18 @@ def is_contained_path(value: str) -> bool:
     )
 
 
-class OutputSettings(_Model):
+class OutputSettings(SceneTable):
     """[output]: where the run's frames go."""
 
-    dir: Text = Field(
+    dir: Annotated[Text, not_blank("blank_path")] = Field(
         "out/default",
         description="Output folder of the run. Used only as a relative path below the current "
         "folder (a scene file, perhaps from elsewhere, cannot send a run's files anywhere "
         "else); the command line's --out can name any folder.",
     )
 
-    @field_validator("dir")
-    @classmethod
-    def _not_blank(cls, value: str) -> str:
-        if not value.strip():
-            raise PydanticCustomError("blank_path", "must not be empty")
-        return value
 
-
-class PhysicsSettings(_Model):
+class PhysicsSettings(SceneTable):
     """[physics]: mixing of liquids and heat transfer (coffeesim.sph.mixing_cleary1999 and
     coffeesim.sph.heat_cleary1999)."""
 
@@ -657,7 +235,7 @@ class PhysicsSettings(_Model):
     )
 
 
-class Scene(_Model):
+class Scene(SceneTable):
     """A whole scene: every table is optional and has defaults."""
 
     simulation: SimulationSettings = Field(
