@@ -119,10 +119,10 @@ class Model:
 
     @property
     def expected_speed(self) -> float:
-        """Largest speed [m/s] the scene should reach (``expected_speed``)."""
+        """Largest speed [m/s] the scene should reach (``largest_expected_speed``)."""
         return self.params.expected_speed
 
-    def particle_mass(self, rest_density: float | np.ndarray | None = None) -> float:
+    def particle_mass(self, rest_density: float | np.ndarray | None = None) -> float | np.ndarray:
         """Rest mass [kg] of a particle at the liquid's (or the given) rest density [kg/m^3]."""
         return lattice_particle_mass(self.params, self.solver_class.kernel, rest_density)
 
@@ -148,7 +148,7 @@ def build(scene: Scene, base_dir: str | Path | None = None
     emitters, pours = pour_emitters(scene, world)
     preflight.check_size(scene, world, emitters)
     liquid = scene.liquid.resolve()
-    params = fluid_parameters(scene, liquid, expected_speed(scene, world, emitters))
+    params = fluid_parameters(scene, liquid, largest_expected_speed(scene, world, emitters))
     solver_class = SOLVERS[sim.solver]
     walls = scene_walls(scene, world, reach(scene, world, emitters), solver_class.kernel)
     boundary = BoundaryParticles(
@@ -187,7 +187,7 @@ def build(scene: Scene, base_dir: str | Path | None = None
 # -- parameters -------------------------------------------------------------------------------
 def fluid_parameters(scene: Scene, liquid: Liquid, expected_speed: float) -> FluidParameters:
     """The solver's parameters from [simulation] and the resolved [liquid]; expected_speed
-    [m/s] as ``expected_speed`` gives it."""
+    [m/s] as ``largest_expected_speed`` gives it."""
     sim = scene.simulation
     return FluidParameters(
         spacing=sim.particle_spacing,
@@ -215,7 +215,7 @@ def fluid_parameters(scene: Scene, liquid: Liquid, expected_speed: float) -> Flu
     )
 
 
-def expected_speed(scene: Scene, world: World, emitters: list[Emitter]) -> float:
+def largest_expected_speed(scene: Scene, world: World, emitters: list[Emitter]) -> float:
     """Largest speed [m/s] the scene should reach: a free fall from the top of the liquid
     or the highest nozzle to the floor, plus the fastest initial or exit velocity."""
     floor = scene.tank.min[1] if scene.tank is not None else 0.0
