@@ -444,7 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     render.add_argument(
         "--samples", type=int, metavar="N",
-        help="with --engine cycles: samples per pixel (default 32, denoised)",
+        help="with --engine cycles: samples per pixel (default 16, denoised)",
     )  # fmt: skip
     render.add_argument(
         "--threads", type=int, default=0, metavar="N",
