@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from coffeesim.export import export_run
-from coffeesim.sim.cache import FrameWriter, open_cache
+from coffeesim.runfolder import FrameWriter, open_cache
 
 SCENE = "[simulation]\nparticle_spacing = 0.0015\nfps = 30\n"
 

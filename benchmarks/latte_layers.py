@@ -17,8 +17,8 @@ import argparse
 
 import numpy as np
 
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import loads_scene
-from coffeesim.sim.cache import open_cache
 
 STEP = 0.08
 """Change of the espresso fraction between adjacent bands that counts as an interface."""

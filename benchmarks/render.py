@@ -30,8 +30,8 @@ def main() -> None:
 
     from coffeesim.render import SceneView, render_run
     from coffeesim.render.video import frame_whole_run, run_objects
+    from coffeesim.runfolder import open_cache
     from coffeesim.scene import default_scene, loads_scene
-    from coffeesim.sim.cache import open_cache
     from coffeesim.sim.simulation import Simulation
 
     run_dir = args.run_dir

@@ -11,8 +11,8 @@ import time
 
 import pytest
 
-from coffeesim.cli import main
-from coffeesim.sim.cache import open_cache
+from coffeesim.cli import frame_range, main
+from coffeesim.runfolder import open_cache
 from scenes import tank_toml
 
 
@@ -183,3 +183,25 @@ def test_scene_file_cannot_send_output_outside_the_current_folder(
     inside = write_scene(tiny(0.1) + "[output]\ndir = 'runs/a'\n", "i.toml")
     assert main(["run", str(inside), "--quiet"]) == 0
     assert (tmp_path / "runs" / "a" / "run.json").exists()
+
+
+@pytest.mark.parametrize(
+    ("spec", "want"),
+    [(None, range(10)), ("", range(10)), ("7", range(7, 8)), ("2-5", range(2, 6)),
+     ("3-", range(3, 10)), ("-4", range(0, 5)), (" 1 - 2 ", range(1, 3))],
+)  # fmt: skip
+def test_frame_range(spec, want):
+    assert frame_range(spec, 10) == want
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [("x", "expected N, A-B"), ("-", "expected N, A-B"), ("1:3", "expected N, A-B"),
+     ("5-2", "first frame is after the last"), ("10", "holds frames 0-9"),
+     ("3-12", "holds frames 0-9"), ("12-", "holds frames 0-9")],
+)  # fmt: skip
+def test_frame_range_refuses(spec, message):
+    with pytest.raises(ValueError, match=message):
+        frame_range(spec, 10)
+    with pytest.raises(ValueError, match="no frames"):
+        frame_range(None, 0)

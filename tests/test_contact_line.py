@@ -51,7 +51,7 @@ velocity = [0.0, -0.5, 0.0]
 
 
 def _highest_after_impact(tmp_path):
-    from coffeesim.sim.cache import open_cache
+    from coffeesim.runfolder import open_cache
 
     Simulation(loads_scene(DROP)).run(tmp_path / "run")
     frames = list(open_cache(tmp_path / "run"))

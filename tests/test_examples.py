@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import load_scene
-from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))

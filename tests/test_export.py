@@ -20,11 +20,12 @@ from coffeesim.export import (
     FORMATS,
     ExportCancelled,
     ExportError,
+    check_frames,
     export_run,
     parse_formats,
-    parse_frames,
 )
-from coffeesim.sim.cache import FrameWriter, SceneObject, open_cache
+from coffeesim.geometry.solids import SceneObject
+from coffeesim.runfolder import FrameWriter, open_cache
 
 SCENE = """
 [simulation]
@@ -294,7 +295,7 @@ def test_vertex_normals_never_zero():
 
 def test_frame_subset_keeps_run_numbering(tiny_run, tmp_path):
     out = tmp_path / "sub"
-    result = export_run(tiny_run, out, ["ply", "vtk"], frames="1-2")
+    result = export_run(tiny_run, out, ["ply", "vtk"], frames=range(1, 3))
     assert result.frames == range(1, 3)
     assert sorted(p.name for p in (out / "ply").iterdir()) == [
         "frame_000001.ply",
@@ -307,16 +308,16 @@ def test_frame_subset_keeps_run_numbering(tiny_run, tmp_path):
     assert PlyData.read(str(out / "ply" / "frame_000002.ply"))["vertex"].count == SIZES[2]
 
 
-def test_parse_frames():
-    assert parse_frames(None, 5) == range(5)
-    assert parse_frames("3", 5) == range(3, 4)
-    assert parse_frames("1-3", 5) == range(1, 4)
-    assert parse_frames("2-", 5) == range(2, 5)
-    assert parse_frames("-1", 5) == range(0, 2)
-    assert parse_frames(" 0 - 4 ", 5) == range(5)
-    for bad in ("a", "1:3", "3-1", "0-5", "5", "-", "1-2-3", "1.5"):
-        with pytest.raises(ExportError, match="--frames"):
-            parse_frames(bad, 5)
+def test_check_frames():
+    assert check_frames(None, 5) == range(5)
+    assert check_frames(range(1, 4), 5) == range(1, 4)
+    for bad, why in (
+        (range(0, 6), "outside"),
+        (range(3, 3), "no frames"),
+        (range(0, 5, 2), "step"),
+    ):
+        with pytest.raises(ExportError, match=f"--frames: .*{why}"):
+            check_frames(bad, 5)
 
 
 def test_parse_formats():

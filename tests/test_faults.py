@@ -13,8 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from coffeesim.cli import main
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import SceneError, loads_scene
-from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation, SimulationError
 from scenes import tank_toml
 

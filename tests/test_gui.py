@@ -50,8 +50,8 @@ from PySide6.QtWidgets import QDialogButtonBox, QFileDialog, QMessageBox  # noqa
 from coffeesim.colors import linear_to_srgb8  # noqa: E402
 from coffeesim.gui import thumbnails  # noqa: E402
 from coffeesim.gui.app import MainWindow  # noqa: E402
+from coffeesim.runfolder import open_cache  # noqa: E402
 from coffeesim.scene import ROASTS, loads_scene, save_scene, scene_to_toml  # noqa: E402
-from coffeesim.sim.cache import open_cache  # noqa: E402
 
 WAIT_RUN_MS = 120_000  # a first run on a cold numba cache compiles the kernels
 SRC = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
@@ -744,6 +744,22 @@ def test_the_view_colours_by_temperature_with_a_colour_bar(qtbot, window, tmp_pa
     assert tuple(liquid.scalar_range) == (20.0, 80.0)
     view.colour_by.setCurrentIndex(view.colour_by.findData("liquid"))
     assert not view.interactor.scalar_bars
+
+
+def test_a_run_of_an_earlier_coffeesim_replays_coloured_by_temperature(qtbot, window):
+    # tests/data/run_format1's run.json predates the spacing, temperature span and solids in
+    # it: the view learns them from the run folder's reader all the same (22-65 °C -> 20-65).
+    from pathlib import Path
+
+    w = window
+    view = w.viewport
+    assert w.open_run(Path(__file__).parent / "data" / "run_format1")
+    assert view.frames == 2
+    view.colour_by.setFocus()
+    qtbot.keyClicks(view.colour_by, "temperature")
+    assert list(view.interactor.scalar_bars.keys()) == ["Temperature [°C]"]
+    assert tuple(view.interactor.actors["liquid"].mapper.scalar_range) == (20.0, 65.0)
+    assert [o.name for o in view.view.objects] == ["cup", "table"]
 
 
 def test_opening_a_run_shows_its_scene_in_the_tabs_after_asking(qtbot, window, answers, tmp_path):

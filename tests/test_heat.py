@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import SceneError, loads_scene
 from coffeesim.scene.model import LiquidSettings
-from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.liquid_properties import viscosity_at, water_density, water_viscosity
 from periodic_lattice import SPACING, PeriodicSlab

@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import SceneError, loads_scene
 from coffeesim.scene.model import LiquidSettings
-from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
 from coffeesim.sph.mixing_cleary1999 import LiquidMix, liquid_array_names
 from periodic_lattice import SPACING, PeriodicSlab

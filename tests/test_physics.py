@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import loads_scene
-from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation
 from scenes import SOLVERS, tank_toml
 

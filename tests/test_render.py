@@ -8,8 +8,8 @@ from coffeesim.cli import main
 from coffeesim.geometry.sampling import cavity_lattice
 from coffeesim.render import RenderError, SceneView, render_run
 from coffeesim.render.scene_view import COLOUR_BAR
+from coffeesim.runfolder import FrameWriter, open_cache
 from coffeesim.scene import default_scene, scene_to_toml
-from coffeesim.sim.cache import FrameWriter, open_cache
 from coffeesim.sim.world import build_world, scene_objects
 
 SPACING = 0.002
@@ -184,12 +184,13 @@ def test_partial_run_renders_its_frames(tmp_path):
     assert len(stills) == 2
 
 
-def test_run_without_stored_objects_rebuilds_builtin_ones(tmp_path):
+def test_run_without_stored_objects_renders_its_liquid_alone(tmp_path):
+    """A run made before solids were stored: its scene is not rebuilt (the renderer reads the
+    run folder alone), so the picture holds the liquid only."""
     run_dir, _, _ = make_run(tmp_path / "run", frames=1, objects=False)
     assert open_cache(run_dir).objects() == []
-    from coffeesim.render.video import run_objects
-
-    assert [o.name for o in run_objects(open_cache(run_dir))] == ["cup", "table"]
+    (still,) = render_run(run_dir, tmp_path / "still.png", size=(160, 90))
+    assert still.is_file()
 
 
 @pytest.mark.parametrize(

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from coffeesim.cli import main
+from coffeesim.runfolder import OutputError, open_cache
 from coffeesim.scene import loads_scene
-from coffeesim.sim.cache import OutputError, open_cache
 from coffeesim.sim.simulation import Simulation
 from scenes import SOLVERS, frame_bytes, scene_toml, tank_toml
 

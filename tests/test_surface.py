@@ -17,8 +17,9 @@ import trimesh
 from coffeesim.export.surface import SurfaceSettings, reconstruct_surface
 from coffeesim.geometry.cups import builtin_cup, cup_profile
 from coffeesim.geometry.sampling import box_lattice, cavity_lattice
+from coffeesim.geometry.solids import SceneObject
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import loads_scene
-from coffeesim.sim.cache import SceneObject, open_cache
 from coffeesim.sim.simulation import Simulation
 from scenes import half_full_espresso_cup
 

@@ -129,7 +129,7 @@ size = [0.05, 0.05, 0.05]
     with pytest.raises(BlowUpError, match="non-finite") as err:
         sim.run(tmp_path / "run")
     assert err.value.time > 0.05
-    from coffeesim.sim.cache import open_cache
+    from coffeesim.runfolder import open_cache
 
     cache = open_cache(tmp_path / "run")
     assert cache.info["status"] == "failed"

@@ -11,8 +11,8 @@ from coffeesim.cli import main
 from coffeesim.geometry.cups import builtin_cup
 from coffeesim.geometry.machines import builtin_machine
 from coffeesim.geometry.meshes import place
+from coffeesim.runfolder import open_cache
 from coffeesim.scene import default_scene, loads_scene
-from coffeesim.sim.cache import open_cache
 from coffeesim.sim.simulation import Simulation, SimulationError
 from coffeesim.sim.world import build_world, default_cup_position
 from scenes import SOLVERS, half_full_espresso_cup

@@ -4,8 +4,8 @@ The Python API: ``load_scene`` / ``Scene`` (the validated scene model), ``Simula
 and the step loop) and ``open_cache`` (a run's frames on disk).
 """
 
+from .runfolder import open_cache
 from .scene import Scene, SceneError, default_scene, load_scene, loads_scene, save_scene
-from .sim.cache import open_cache
 from .sim.simulation import Simulation
 
 __all__ = [

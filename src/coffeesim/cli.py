@@ -27,9 +27,9 @@ def _error(message: str) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from .runfolder import OutputError
     from .scene import SceneError, default_scene, load_scene
     from .scene.model import is_contained_path
-    from .sim.cache import OutputError
     from .sim.simulation import BlowUpError, Simulation, SimulationError, unsafe_output_message
 
     if args.resume and (args.scene or args.out or args.force):
@@ -219,12 +219,62 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def frame_range(spec: str | None, count: int) -> range:
+    """The frame indices a user's ``--frames`` text names in a run of ``count`` frames:
+    ``"7"`` one frame, ``"10-50"`` both ends included, ``"10-"`` to the last, ``"-50"`` from the
+    first; None or ``""`` all. ValueError with a one-line reason for anything else or for
+    frames the run does not hold."""
+    if spec is None or not spec.strip():
+        if count == 0:
+            raise ValueError("the run holds no frames yet")
+        return range(count)
+    text = spec.strip()
+    m = re.fullmatch(r"(\d*)\s*-\s*(\d*)|(\d+)", text)
+    if m is None or text == "-":
+        raise ValueError(
+            f"frames {spec!r}: expected N, A-B, A- or -B with frame numbers (e.g. 0-120)"
+        )
+    if m.group(3) is not None:
+        first = last = int(m.group(3))
+    else:
+        first = int(m.group(1)) if m.group(1) else 0
+        last = int(m.group(2)) if m.group(2) else count - 1
+    if max(first, last) >= count:
+        held = f"frames 0-{count - 1}" if count else "no frames yet"
+        raise ValueError(f"frames {spec!r}: the run holds {held}")
+    if first > last:
+        raise ValueError(f"frames {spec!r}: the first frame is after the last")
+    return range(first, last + 1)
+
+
+def _export_frames(run_dir: str, spec: str | None) -> range | None:
+    """The frames ``--frames`` names in the run (None: all of them, and a run with none is
+    export_run's to refuse); OutputError if the run cannot be opened, ValueError naming
+    ``--frames`` if the text is wrong."""
+    from .runfolder import open_cache
+
+    if spec is None:
+        return None
+    count = len(open_cache(run_dir))
+    if count == 0:
+        return None
+    try:
+        return frame_range(spec, count)
+    except ValueError as exc:
+        raise ValueError(f"--frames: {exc}") from None
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from .export import FORMATS, ExportError, export_run
-    from .sim.cache import OutputError
+    from .runfolder import OutputError
 
+    try:
+        frames = _export_frames(args.run_dir, args.frames)
+    except (OutputError, ValueError) as exc:
+        _error(str(exc))
+        return EXIT_BAD_INPUT
     bars = []
 
     def progress(done: int, total: int) -> None:
@@ -239,7 +289,7 @@ def cmd_export(args: argparse.Namespace) -> int:
             args.run_dir,
             args.out,
             args.format or [],
-            frames=args.frames,
+            frames=frames,
             progress=progress,
             force=args.force,
         )
@@ -314,7 +364,7 @@ def _render(
 
 def cmd_render(args: argparse.Namespace) -> int:
     from .render import RenderError
-    from .sim.cache import OutputError, frame_range, open_cache
+    from .runfolder import OutputError, open_cache
 
     run_dir = Path(args.run_dir)
     out = Path(args.out) if args.out else run_dir / "render.mp4"

@@ -16,10 +16,10 @@ from coffeesim.export.driver import (
     ExportCancelled,
     ExportError,
     ExportResult,
+    check_frames,
     export_run,
     frame_file,
     parse_formats,
-    parse_frames,
 )
 
 __all__ = [
@@ -27,8 +27,8 @@ __all__ = [
     "ExportCancelled",
     "ExportError",
     "ExportResult",
+    "check_frames",
     "export_run",
     "frame_file",
     "parse_formats",
-    "parse_frames",
 ]

@@ -37,7 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from ..sim.cache import OutputError, RunCache, frame_range, open_cache, unwritable_reason
+from ..runfolder import OutputError, RunCache, open_cache, unwritable_reason
+from ..runfolder.atomic import undone_on_failure
 
 __all__ = [
     "EXPORT_FILE",
@@ -45,10 +46,10 @@ __all__ = [
     "ExportCancelled",
     "ExportError",
     "ExportResult",
+    "check_frames",
     "export_run",
     "frame_file",
     "parse_formats",
-    "parse_frames",
 ]
 
 EXPORT_FORMAT = "coffeesim-export"
@@ -123,15 +124,12 @@ def parse_formats(values: Iterable[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def parse_frames(spec: str | range | None, count: int, where: str = "--frames") -> range:
-    """The frames to export out of ``count``: a ``range``, or the ``--frames`` text that
-    :func:`coffeesim.sim.cache.frame_range` reads (None: all; ``N``, ``A-B`` inclusive, ``A-``,
-    ``-B``). ExportError (naming ``where``) if malformed, empty or past the run's last frame."""
-    if not isinstance(spec, range):
-        try:
-            return frame_range(spec, count)
-        except ValueError as exc:
-            raise ExportError(f"{where}: {exc}") from None
+def check_frames(spec: range | None, count: int, where: str = "--frames") -> range:
+    """The frames to export out of ``count``: ``spec``, or all for None (the command line reads
+    ``--frames`` text into a range). ExportError (naming ``where``) if it is not contiguous,
+    is empty or reaches past the run's last frame."""
+    if spec is None:
+        return range(count)
     if spec.step != 1:
         raise ExportError(f"{where}: frames must be a contiguous range (step 1)")
     if len(spec) == 0:
@@ -206,15 +204,11 @@ def _check_out_dir(out: Path, formats: tuple[str, ...], force: bool) -> list[str
 
 
 def _surface_inputs(cache: RunCache) -> float:
-    """The run's particle spacing in m (from its scene.toml) for surface reconstruction."""
-    from ..scene import SceneError, loads_scene
-
-    source = str(cache.path / "scene.toml")
+    """The run's particle spacing in m (from its run.json) for surface reconstruction."""
     try:
-        scene = loads_scene(cache.scene_toml, source=source)
-    except SceneError as exc:
+        return cache.spacing
+    except OutputError as exc:
         raise ExportError(f"cannot reconstruct surfaces: {exc}") from None
-    return float(scene.simulation.particle_spacing)
 
 
 def _surface_mesh(frame, spacing: float, solids, reconstruct) -> tuple[np.ndarray, ...]:
@@ -303,7 +297,7 @@ def export_run(
     run_dir: str | Path,
     out_dir: str | Path | None,
     formats: Iterable[str],
-    frames: str | range | None = None,
+    frames: range | None = None,
     progress: Callable[[int, int], None] | None = None,
     force: bool = False,
     cancel: Callable[[], bool] | None = None,
@@ -312,7 +306,7 @@ def export_run(
 
     ``formats``: names from :data:`FORMATS` (``ply``, ``vtk``, ``obj``, ``surface-ply``);
     ``frames``: None for every frame the run has now (a running, cancelled or failed run
-    exports the frames it has), or a range / ``"A-B"`` string (see :func:`parse_frames`);
+    exports the frames it has), or a contiguous range of them (see :func:`check_frames`);
     ``progress(done, total)`` is called after each frame; ``cancel()`` returning true stops the
     export (:class:`ExportCancelled`). An output folder that already holds an export is refused
     unless ``force`` (the earlier export is replaced once the new one is complete).
@@ -329,7 +323,7 @@ def export_run(
         raise ExportError(str(exc)) from None
     if count == 0:
         raise ExportError(f"{cache.path} holds no frames yet; nothing to export")
-    selected = parse_frames(frames, count)
+    selected = check_frames(frames, count)
     out = Path(out_dir) if out_dir is not None else cache.path / "export"
     earlier = _check_out_dir(out, names, force)
 
@@ -362,20 +356,18 @@ def export_run(
                 folder.rmdir()
         raise ExportError(f"cannot write to {out}: {_reason(exc)}") from None
 
-    try:
+    def remove_staging() -> None:
+        shutil.rmtree(staging, ignore_errors=True)
+        for folder in created:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
+    with undone_on_failure(f"the export to {out}", remove_staging):
         result = _export_into(
             cache, staging, out, names, selected, objects, reconstruct, spacing, surface_solids,
             progress, cancel,
         )  # fmt: skip
         _commit(staging, out, names, earlier)
-    except BaseException as exc:
-        shutil.rmtree(staging, ignore_errors=True)
-        for folder in created:
-            with contextlib.suppress(OSError):
-                folder.rmdir()
-        if isinstance(exc, OSError):
-            raise OutputError(f"cannot write the export to {out}: {_reason(exc)}") from exc
-        raise
     return result
 
 

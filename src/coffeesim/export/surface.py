@@ -74,7 +74,7 @@ from coffeesim.geometry.sdf import triangle_buckets, triangles
 from coffeesim.sph.neighbours import NeighbourGrid
 
 if TYPE_CHECKING:
-    from coffeesim.sim.cache import SceneObject
+    from coffeesim.geometry.solids import SceneObject
 
 __all__ = ["SurfaceSettings", "reconstruct_surface"]
 

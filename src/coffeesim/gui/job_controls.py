@@ -12,7 +12,7 @@ from typing import TypeVar
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QMessageBox, QProgressDialog
 
-from ..sim.cache import OutputError, open_cache
+from ..runfolder import OutputError, open_cache
 from .jobs import ExportDialog, ExportJob, RenderDialog, RenderJob
 
 D = TypeVar("D", ExportDialog, RenderDialog)

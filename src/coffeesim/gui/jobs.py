@@ -40,7 +40,7 @@ from PySide6.QtWidgets import (
 
 from ..export import FORMATS, ExportCancelled, ExportError, export_run
 from ..render.cameras import CAMERAS, VIEWS
-from ..sim.cache import OutputError
+from ..runfolder import OutputError
 
 SIZES = ((640, 360), (1280, 720), (1920, 1080), (3840, 2160))
 RENDER_FILTER = "MP4 video (*.mp4);;Animated GIF (*.gif);;PNG still(s) (*.png)"

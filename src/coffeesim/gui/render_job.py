@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     threading.Thread(target=_watch, args=(sys.stdin, cancel), daemon=True).start()
 
     from ..render import RenderError, render_run
-    from ..sim.cache import OutputError
+    from ..runfolder import OutputError
 
     def progress(done: int, total: int) -> None:
         print(f"progress {done} {total}", flush=True)

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
+from ..runfolder import OutputError
 from ..scene import SceneError, default_scene, load_scene, loads_scene, save_scene
-from ..sim.cache import OutputError
 
 RECENT_KEY = "recent_scenes"
 RECENT_MAX = 8

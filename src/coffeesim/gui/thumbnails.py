@@ -125,7 +125,7 @@ def _objects(kind: str, name: str):
     """The model as the renderer's SceneObject, standing on y = 0."""
     import numpy as np
 
-    from ..sim.cache import SceneObject
+    from ..geometry.solids import SceneObject
 
     if kind == "cup":
         from ..geometry.cups import builtin_cup

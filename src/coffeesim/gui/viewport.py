@@ -31,9 +31,9 @@ from pyvistaqt import QtInteractor
 
 from ..render.cameras import CAMERAS, COLOR_BY, VIEWS
 from ..render.scene_view import ScalarColors, SceneView, bounds_of
-from ..render.video import frame_whole_run, run_objects, scene_temperature_limits
+from ..render.video import frame_whole_run, rounded_limits
+from ..runfolder import OutputError, RunCache, open_cache
 from ..scene import Scene
-from ..sim.cache import OutputError, RunCache, open_cache
 from ..sim.world import WorldError, build_world, scene_objects
 
 POLL_MS = 150
@@ -276,6 +276,10 @@ class Viewport(QWidget):
         if count == 0:
             return
         if not self._framed_run:
+            # Opened early, the cache may hold run.json from before the run described itself
+            # (spacing, solids); it has by its first frame.
+            with contextlib.suppress(OutputError):
+                self.cache.refresh()
             self._show_run_objects()
         if count != self.frames:
             follow = self.shown_index < 0 or self.slider.value() >= self.frames - 1
@@ -311,11 +315,9 @@ class Viewport(QWidget):
             self._draw_run_objects(whole_run)
 
     def _draw_run_objects(self, whole_run: bool) -> None:
-        from ..scene import loads_scene
-
-        spacing = loads_scene(self.cache.scene_toml).simulation.particle_spacing
+        spacing = self.cache.spacing
         self._clear_liquid()
-        objects = run_objects(self.cache)
+        objects = self.cache.objects()
         self._run_spacing = spacing
         self._run_solids = objects
         self.view.show_objects(objects, spacing)
@@ -367,11 +369,15 @@ class Viewport(QWidget):
         """Temperature colours for frame when they are asked for and it has temperatures."""
         if self.colour_by.currentData() != "temperature" or "temperature" not in frame.extra:
             return None
-        from ..scene import loads_scene
-
         key = str(self.cache.path)
         if self._limits[0] != key:  # once per run, not per frame
-            self._limits = (key, scene_temperature_limits(loads_scene(self.cache.scene_toml)))
+            # The scene's start temperatures bound every temperature of the run (conduction
+            # and Newton cooling never leave that range), so a run shown as it is written
+            # keeps one scale.
+            span = self.cache.temperature_span
+            if span is None:
+                return None
+            self._limits = (key, rounded_limits(*span))
         return ScalarColors(frame.extra["temperature"], "Temperature [°C]", self._limits[1])
 
     # -- surfaces -----------------------------------------------------------------------------

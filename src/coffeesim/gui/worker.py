@@ -16,8 +16,8 @@ from pathlib import Path
 
 from PySide6.QtCore import QThread, Signal
 
+from ..runfolder import OutputError
 from ..scene import Scene
-from ..sim.cache import OutputError
 from ..sim.simulation import BlowUpError, Progress, Simulation, SimulationError
 
 PROGRESS_INTERVAL = 0.1

@@ -4,7 +4,7 @@ as its reconstructed surface in the liquid's own colour, a time label and camera
 The same class draws offscreen images for ``coffeesim render`` (a ``pyvista.Plotter`` with
 ``off_screen=True``) and, given the window's ``pyvistaqt`` interactor as its plotter, the GUI's
 viewport. It only draws what it is given: frames and solids come from the run folder
-(``coffeesim.sim.cache``), so it never needs the simulation.
+(``coffeesim.runfolder``), so it never needs the simulation.
 
 Colours: frames carry linear RGB; VTK shades in display values, so they are sRGB-encoded here.
 """
@@ -19,7 +19,7 @@ import numpy as np
 import pyvista as pv
 
 from ..colors import linear_to_srgb8
-from ..sim.cache import SceneObject
+from ..geometry.solids import SceneObject
 from .cameras import CAMERAS, TEMPERATURE_MAP, VIEW_ANGLE, VIEWS
 
 # How each material looks under the default light kit: a diffuse colour (sRGB), how shiny it is

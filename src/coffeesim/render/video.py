@@ -17,8 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scene import SceneError, loads_scene
-from ..sim.cache import OutputError, RunCache, SceneObject, open_cache
+from ..runfolder import OutputError, RunCache, open_cache
 from .cameras import COLOR_BY
 from .scene_view import CAMERAS, VIEWS, ScalarColors, SceneView, bounds_of
 
@@ -43,21 +42,6 @@ def output_format(output: str | Path) -> str:
         f"cannot render to {p}: the name must end in .mp4, .gif or .png, or be a folder for "
         "PNG stills"
     )
-
-
-def run_objects(cache: RunCache) -> list[SceneObject]:
-    """The solids stored with the run; for a run made before they were stored, rebuilt from
-    its scene (built-in models only: the user's files may be elsewhere by now)."""
-    objects = cache.objects()
-    if objects:
-        return objects
-    from ..sim.world import WorldError, build_world, scene_objects
-
-    scene = loads_scene(cache.scene_toml)
-    try:
-        return scene_objects(scene, build_world(scene, base_dir=cache.path))
-    except WorldError:
-        return []
 
 
 def render_run(
@@ -98,8 +82,9 @@ def render_run(
         raise RenderError(f"an MP4's size must be even in both directions (got {width}x{height})")
     try:
         cache = open_cache(run_dir)
-        scene = loads_scene(cache.scene_toml)
-    except (OutputError, SceneError) as exc:
+        spacing = cache.spacing
+        objects = cache.objects()
+    except OutputError as exc:
         raise RenderError(str(exc)) from None
     count = len(cache)
     if count == 0:
@@ -117,8 +102,6 @@ def render_run(
     limits = None
     if color_by == "temperature":
         limits = _temperature_limits(cache, temperature_range)
-    spacing = scene.simulation.particle_spacing
-    objects = run_objects(cache)
     view_ = SceneView(size=(width, height))
     try:
         view_.show_objects(objects, spacing)
@@ -165,14 +148,6 @@ def rounded_limits(low: float, high: float) -> tuple[float, float]:
     """A colour bar's range [°C]: low and high widened to whole multiples of 5 °C."""
     lo = 5.0 * math.floor(low / 5.0)
     return lo, max(5.0 * math.ceil(high / 5.0), lo + 5.0)
-
-
-def scene_temperature_limits(scene) -> tuple[float, float]:
-    """The colour bar's range [°C] for a run of scene: its start temperatures (liquid, pours,
-    cup, air) bound every temperature of the run (conduction and Newton cooling never leave
-    that range), so a run shown as it is written keeps one scale."""
-    temps = scene.temperatures()
-    return rounded_limits(min(temps), max(temps))
 
 
 def _picture(view: SceneView, cache: RunCache, i, mode, spacing, solids, limits=None):

@@ -1,1 +1,1 @@
-"""Simulation loop, frame cache and diagnostics."""
+"""The simulation: its world, set-up checks, step loop, guards and checkpoints."""

@@ -15,9 +15,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..runfolder import OutputError, open_cache
 from ..scene import scene_to_toml
 from ..sph.state import ParticleState
-from .cache import OutputError, open_cache
 
 if TYPE_CHECKING:
     from .simulation import Simulation

@@ -28,6 +28,7 @@ from ..geometry.sampling import (
     random_in_block,
 )
 from ..geometry.walls import Wall, mesh_wall, table_wall, tank_wall, wall_thickness
+from ..runfolder import FrameWriter, OutputError
 from ..scene import Scene, scene_to_toml
 from ..scene.model import is_contained_path
 from ..sph.boundary_akinci2012 import BoundaryParticles, wall_offset
@@ -43,7 +44,6 @@ from ..sph.solver import FluidParameters, Solver, StepInfo
 from ..sph.state import ParticleState
 from ..sph.wcsph import WCSPH
 from . import checkpoint, preflight
-from .cache import FrameWriter, OutputError
 from .guards import BlowUpError, Guards, SimulationError
 from .preflight import Estimate, half_extents
 from .world import World, WorldError, build_world, scene_objects
@@ -668,6 +668,8 @@ class Simulation:
         else:
             writer = FrameWriter(out, scene_to_toml(self.scene), sim.fps, force=force or resume)
             writer.write_objects(scene_objects(self.scene, self.world))
+        # Also on resume: a run written before run.json said this gains it.
+        writer.describe(self.spacing, self.scene.temperatures() if self.scene.heat_on else None)
         summary = self.summary
         writer.update(particle_count=len(self.state), summary=summary.to_dict())
         frame_dt = 1.0 / sim.fps

@@ -26,8 +26,8 @@ from ..geometry.meshes import (
     load_mesh,
     place,
 )
+from ..geometry.solids import SceneObject
 from ..scene import Scene
-from .cache import SceneObject
 
 CUP_EXTENT = (0.01, 1.0)
 """Smallest and largest extent [m] a cup may have: outside it, a model is in the wrong unit."""
@@ -49,7 +49,7 @@ class PlacedObject:
     restitution: float
     friction: float
     capacity_ml: float | None = None  # cups: liquid held brim-full
-    material: str = "ceramic"  # how it looks: a cache.MATERIALS name
+    material: str = "ceramic"  # how it looks: a geometry.solids.MATERIALS name
 
 
 @dataclass(frozen=True)

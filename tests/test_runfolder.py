@@ -1,22 +1,18 @@
-"""Frame cache: writing and reading a run folder."""
+"""The run folder: writing and reading it, what run.json says for readers, and a run written
+by an earlier coffeesim (tests/data/run_format1) opening as it did."""
 
 import errno
 import json
 import os
+import shutil
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from coffeesim.sim.cache import (
-    FrameWriter,
-    OutputError,
-    RunCache,
-    SceneObject,
-    frame_filename,
-    frame_range,
-    open_cache,
-)
+from coffeesim.geometry.solids import SceneObject
+from coffeesim.runfolder import FrameWriter, OutputError, RunCache, frame_filename, open_cache
 
 SCENE = '[simulation]\nsolver = "dfsph"\nfps = 30\n# ünïcode comment\n'
 
@@ -446,28 +442,6 @@ def test_negative_and_out_of_range_indexing(tmp_path):
         cache[0:2]
 
 
-@pytest.mark.parametrize(
-    ("spec", "want"),
-    [(None, range(10)), ("", range(10)), ("7", range(7, 8)), ("2-5", range(2, 6)),
-     ("3-", range(3, 10)), ("-4", range(0, 5)), (" 1 - 2 ", range(1, 3))],
-)  # fmt: skip
-def test_frame_range(spec, want):
-    assert frame_range(spec, 10) == want
-
-
-@pytest.mark.parametrize(
-    ("spec", "message"),
-    [("x", "expected N, A-B"), ("-", "expected N, A-B"), ("1:3", "expected N, A-B"),
-     ("5-2", "first frame is after the last"), ("10", "holds frames 0-9"),
-     ("3-12", "holds frames 0-9"), ("12-", "holds frames 0-9")],
-)  # fmt: skip
-def test_frame_range_refuses(spec, message):
-    with pytest.raises(ValueError, match=message):
-        frame_range(spec, 10)
-    with pytest.raises(ValueError, match="no frames"):
-        frame_range(None, 0)
-
-
 def test_objects_round_trip(tmp_path):
     import trimesh
 
@@ -507,3 +481,200 @@ def test_objects_are_checked(tmp_path):
     (tmp_path / "run" / "objects" / "cup.ply").write_bytes(b"ply\nnot really")
     with pytest.raises(OutputError, match="cannot read the objects"):
         open_cache(tmp_path / "run").objects()
+
+
+# -- what run.json says for readers ------------------------------------------------------------
+
+
+def _box(name="cup", material="glass"):
+    import trimesh
+
+    box = trimesh.creation.box(extents=(0.06, 0.08, 0.06))
+    return SceneObject(name, "box", material, box.vertices, box.faces)
+
+
+def test_run_json_describes_the_run(tmp_path):
+    run = tmp_path / "run"
+    w = FrameWriter(run, SCENE, fps=30)
+    w.write_objects([_box("cup", "glass"), _box("table", "wood")])
+    w.describe(0.0025, [65.0, 60.0, 50.0, 22.0])
+    n = 4
+    w.write_frame(0.0, make_arrays(n, temperature=np.full(n, 60.0), fraction_milk=np.zeros(n)))
+    w.finish("finished")
+    info = json.loads((run / "run.json").read_text())
+    assert info["particle_spacing"] == 0.0025
+    assert info["temperature_span"] == [22.0, 65.0]
+    assert info["fields"] == {
+        "colors": [3], "densities": [], "fraction_milk": [], "ids": [], "positions": [3],
+        "temperature": [], "velocities": [3],
+    }  # fmt: skip
+    assert info["objects"] == [
+        {"name": "cup", "model": "box", "material": "glass", "file": "objects/cup.ply"},
+        {"name": "table", "model": "box", "material": "wood", "file": "objects/table.ply"},
+    ]
+    # The reader answers from run.json alone: neither the scene nor objects.json is read.
+    (run / "objects" / "objects.json").unlink()
+    (run / "scene.toml").write_text("not = [a scene", encoding="utf-8")
+    cache = open_cache(run)
+    assert cache.spacing == 0.0025
+    assert cache.fps == 30.0
+    assert cache.temperature_span == (22.0, 65.0)
+    assert cache.fields["positions"] == (3,) and cache.fields["temperature"] == ()
+    assert [(o.name, o.material) for o in cache.objects()] == [("cup", "glass"), ("table", "wood")]
+
+
+def test_run_without_heat_has_no_temperature_span(tmp_path):
+    w = FrameWriter(tmp_path / "run", SCENE, fps=30)
+    w.describe(0.004)
+    w.write_frame(0.0, make_arrays())
+    cache = open_cache(tmp_path / "run")
+    assert cache.temperature_span is None
+    assert cache.info["temperature_span"] is None
+    assert "temperature" not in cache.fields
+
+
+def test_fields_gather_every_frames_arrays(tmp_path):
+    w = FrameWriter(tmp_path / "run", SCENE, fps=30)
+    w.write_frame(0.0, make_arrays(3))
+    w.write_frame(0.1, make_arrays(3, wet=np.ones(3, dtype=bool)))
+    assert open_cache(tmp_path / "run").fields["wet"] == ()
+
+
+def test_description_is_checked(tmp_path):
+    w = FrameWriter(tmp_path / "run", SCENE, fps=30)
+    with pytest.raises(ValueError, match="particle_spacing must be a positive"):
+        w.describe(0.0)
+    with pytest.raises(ValueError, match="temperatures must be finite"):
+        w.describe(0.004, [20.0, float("nan")])
+    with pytest.raises(ValueError, match="temperatures must be finite"):
+        w.describe(0.004, [])
+    for key in ("particle_spacing", "temperature_span", "fields", "objects"):
+        with pytest.raises(ValueError, match=f"{key}.*set by the run folder's writer"):
+            w.update(**{key: 1})
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("fps", "fast", "fps must be a positive number"),
+        ("fps", 0, "fps must be a positive number"),
+        ("particle_spacing", -0.001, "particle_spacing must be a positive number of m"),
+        ("particle_spacing", True, "particle_spacing must be a positive number of m"),
+        ("temperature_span", [60.0], r"temperature_span must be null or \[low, high\]"),
+        ("temperature_span", [60.0, 20.0], r"temperature_span must be null or \[low, high\]"),
+        ("fields", {"positions": "3"}, "fields must map each array's name"),
+        ("fields", [], "fields must map each array's name"),
+        ("objects", [{"name": "cup"}], "objects must be a list of"),
+        ("objects", {}, "objects must be a list of"),
+    ],
+)
+def test_corrupt_description_is_one_line_naming_the_field(tmp_path, key, value, message):
+    run = tmp_path / "run"
+    write_run(run, n_frames=1)
+    info = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**info, key: value}))
+    with pytest.raises(OutputError, match=rf"cannot read .*run\.json: {message}") as err:
+        open_cache(run)
+    assert "\n" not in str(err.value)
+
+
+# -- a run written by an earlier coffeesim -------------------------------------------------------
+
+FORMAT1 = Path(__file__).parent / "data" / "run_format1"
+"""Written by coffeesim before run.json described the run (no spacing, temperature span,
+fields or objects in it): a tiny latte (espresso in an espresso cup, a milk pour starting,
+heat on, 4 mm spacing) of 2 frames, with the cup and the table in objects/."""
+
+
+def test_format1_run_opens_with_the_same_arrays():
+    cache = open_cache(FORMAT1)
+    assert "particle_spacing" not in cache.info  # the point of this run
+    assert len(cache) == 2 and cache.status == "finished" and cache.fps == 30.0
+    for frame in cache:
+        with np.load(FORMAT1 / "frames" / frame_filename(frame.index)) as raw:
+            assert frame.time == float(raw["time"])
+            for name in ("positions", "velocities", "densities", "colors", "ids"):
+                np.testing.assert_array_equal(getattr(frame, name), raw[name], strict=True)
+            extra = {"fraction_espresso", "fraction_milk", "temperature"}
+            assert set(frame.extra) == extra
+            for name in extra:
+                np.testing.assert_array_equal(frame.extra[name], raw[name], strict=True)
+            state = cache.state(frame.index)
+            for name, value in state.items():
+                np.testing.assert_array_equal(value, raw["state__" + name], strict=True)
+    # What run.json does not say, the reader learns from the scene, frame 0 and objects.json.
+    assert cache.spacing == 0.004
+    assert cache.temperature_span == (22.0, 65.0)  # the air; the espresso
+    assert cache.fields == {
+        "positions": (3,), "velocities": (3,), "densities": (), "colors": (3,), "ids": (),
+        "fraction_espresso": (), "fraction_milk": (), "temperature": (),
+    }  # fmt: skip
+    objects = cache.objects()
+    assert [(o.name, o.model, o.material) for o in objects] == [
+        ("cup", "espresso-cup", "ceramic"), ("table", "plane", "wood"),
+    ]  # fmt: skip
+    assert all(len(o.faces) for o in objects)
+
+
+def test_format1_run_exports(tmp_path):
+    from plyfile import PlyData
+
+    from coffeesim.export import export_run
+
+    result = export_run(FORMAT1, tmp_path / "export", ["ply", "obj"])
+    assert result.frames == range(2)
+    cache = open_cache(FORMAT1)
+    vertex = PlyData.read(str(tmp_path / "export" / "ply" / "frame_000001.ply"))["vertex"]
+    got = np.column_stack([vertex["x"], vertex["y"], vertex["z"]])
+    np.testing.assert_array_equal(got, cache[1].positions)
+    assert (tmp_path / "export" / "obj" / "frame_000001.obj").stat().st_size > 0
+    manifest = json.loads((tmp_path / "export" / "export.json").read_text())
+    assert manifest["formats"]["obj"]["particle_spacing"] == 0.004
+
+
+def test_format1_run_whose_scene_cannot_be_read(tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(FORMAT1, run)
+    (run / "scene.toml").write_text("[simulation]\nparticle_spacing = 'fine'\n")
+    cache = open_cache(run)  # the frames still open
+    assert len(cache) == 2
+    with pytest.raises(OutputError, match=r"run\.json has no particle_spacing and its scene"):
+        _ = cache.spacing
+
+
+def test_format1_run_resumed_gains_the_description(tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(FORMAT1, run)
+    w = FrameWriter.resume(run)
+    assert w.frame_count == 2
+    w.describe(0.004, [65.0, 60.0, 50.0, 22.0])
+    w.finish("finished")
+    info = json.loads((run / "run.json").read_text())
+    assert info["particle_spacing"] == 0.004 and info["temperature_span"] == [22.0, 65.0]
+    assert open_cache(run).objects()[0].name == "cup"  # still from objects/objects.json
+
+
+@pytest.mark.parametrize("command", ["export", "render"])
+def test_cli_on_a_corrupt_run_json_is_one_line_exit_2(tmp_path, capsys, command):
+    from coffeesim.cli import main
+
+    run = tmp_path / "run"
+    shutil.copytree(FORMAT1, run)
+    info = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**info, "particle_spacing": "fine"}))
+    argv = [command, str(run), "--out", str(tmp_path / "out"), "--quiet"]
+    argv[2:2] = ["--format", "ply"] if command == "export" else []
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "particle_spacing must be a positive number" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_former_import_path_still_resolves():
+    # Code on other branches imports coffeesim.sim.cache; the names are the same objects.
+    from coffeesim.sim import cache
+
+    assert cache.open_cache is open_cache and cache.FrameWriter is FrameWriter
+    assert cache.SceneObject is SceneObject and cache.OutputError is OutputError
+    with pytest.raises(AttributeError, match="frame_range"):
+        _ = cache.frame_range
