@@ -18,7 +18,6 @@ import argparse
 import numpy as np
 
 from coffeesim.runfolder import open_cache
-from coffeesim.scene import loads_scene
 
 STEP = 0.08
 """Change of the espresso fraction between adjacent bands that counts as an interface."""
@@ -66,8 +65,7 @@ def main() -> None:
     ap.add_argument("--frames", default="0,-1", help="comma-separated frame indices")
     args = ap.parse_args()
     cache = open_cache(args.run_dir)
-    scene = loads_scene(cache.scene_toml)
-    spacing = scene.simulation.particle_spacing
+    spacing = cache.spacing
     objects = {o.name: o for o in cache.objects()}
     cup = objects.get("cup")
     radius = 0.8 * (0.5 * np.ptp(cup.vertices[:, 0]) if cup is not None else 1.0)

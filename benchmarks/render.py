@@ -29,9 +29,9 @@ def main() -> None:
     width, height = (int(v) for v in args.size.split("x"))
 
     from coffeesim.render import SceneView, render_run
-    from coffeesim.render.video import frame_whole_run, run_objects
+    from coffeesim.render.video import frame_whole_run
     from coffeesim.runfolder import open_cache
-    from coffeesim.scene import default_scene, loads_scene
+    from coffeesim.scene import default_scene
     from coffeesim.sim.simulation import Simulation
 
     run_dir = args.run_dir
@@ -41,8 +41,7 @@ def main() -> None:
         Simulation(default_scene()).run(run_dir)
         print(f"simulated the default scene in {time.perf_counter() - t:.1f} s -> {run_dir}")
     cache = open_cache(run_dir)
-    scene = loads_scene(cache.scene_toml)
-    spacing = scene.simulation.particle_spacing
+    spacing = cache.spacing
     picks = np.unique(np.linspace(0, len(cache) - 1, args.frames).round().astype(int))
     frames = [cache[int(i)] for i in picks]
     print(
@@ -52,7 +51,7 @@ def main() -> None:
 
     from coffeesim.export.surface import reconstruct_surface
 
-    objects = run_objects(cache)
+    objects = cache.objects()
     t = time.perf_counter()
     view = SceneView(size=(width, height))
     view.show_objects(objects, spacing)

@@ -81,6 +81,9 @@ def _read_frame(path: Path, index: int) -> Frame:
 
 
 def read_info(run_file: Path) -> dict[str, Any]:
+    """The contents of ``run.json``; OutputError (one line, naming the file and the field) if it
+    cannot be read, is not a coffeesim run's, is of a newer format or says something that
+    makes no sense."""
     try:
         text = run_file.read_text(encoding="utf-8")
         info = json.loads(text)
@@ -105,6 +108,9 @@ def read_info(run_file: Path) -> dict[str, Any]:
     return info
 
 
+_OBJECT_KEYS = ("name", "model", "material", "file")
+
+
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
@@ -114,29 +120,32 @@ def _description_problem(info: Mapping[str, Any]) -> str | None:
     missing (a run written before it was recorded); one that is there must make sense."""
     for key, unit in (("fps", "1/s"), ("particle_spacing", "m")):
         if key in info and not (_is_number(info[key]) and info[key] > 0):
-            return f"{key} must be a positive number of {unit} (got {info[key]!r})"
+            return f"{key} must be a positive number of {unit} (got {_shown(info[key])})"
     span = info.get("temperature_span")
     if span is not None and not (
         isinstance(span, list) and len(span) == 2 and all(map(_is_number, span))
         and span[0] <= span[1]
     ):  # fmt: skip
-        return f"temperature_span must be null or [low, high] in °C (got {span!r})"
+        return f"temperature_span must be null or [low, high] in °C (got {_shown(span)})"
     fields = info.get("fields", {})
     if not isinstance(fields, dict) or not all(
         isinstance(shape, list) and all(isinstance(d, int) and d >= 0 for d in shape)
         for shape in fields.values()
     ):
-        return f"fields must map each array's name to its trailing shape (got {fields!r})"
+        return f"fields must map each array's name to its trailing shape (got {_shown(fields)})"
     objects = info.get("objects", [])
     if not isinstance(objects, list) or not all(
         isinstance(o, dict) and all(isinstance(o.get(k), str) for k in _OBJECT_KEYS)
         for o in objects
     ):
-        return f"objects must be a list of {{{', '.join(_OBJECT_KEYS)}}} (got {objects!r})"
+        return f"objects must be a list of {{{', '.join(_OBJECT_KEYS)}}} (got {_shown(objects)})"
     return None
 
 
-_OBJECT_KEYS = ("name", "model", "material", "file")
+def _shown(value: Any, limit: int = 60) -> str:
+    """value's repr for an error line, cut short (a damaged list can be long)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class RunCache:
