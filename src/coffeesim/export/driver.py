@@ -40,18 +40,6 @@ import numpy as np
 from ..runfolder import OutputError, RunCache, open_cache, unwritable_reason
 from ..runfolder.atomic import undone_on_failure
 
-__all__ = [
-    "EXPORT_FILE",
-    "FORMATS",
-    "ExportCancelled",
-    "ExportError",
-    "ExportResult",
-    "check_frames",
-    "export_run",
-    "frame_file",
-    "parse_formats",
-]
-
 EXPORT_FORMAT = "coffeesim-export"
 EXPORT_VERSION = 1
 EXPORT_FILE = "export.json"
