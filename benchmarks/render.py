@@ -38,9 +38,9 @@ def main() -> None:
     width, height = (int(v) for v in args.size.split("x"))
 
     from coffeesim.render import SceneView, render_run
-    from coffeesim.render.video import frame_whole_run, run_objects
-    from coffeesim.scene import default_scene, loads_scene
-    from coffeesim.sim.cache import open_cache
+    from coffeesim.render.video import frame_whole_run
+    from coffeesim.runfolder import open_cache
+    from coffeesim.scene import default_scene
     from coffeesim.sim.simulation import Simulation
 
     run_dir = args.run_dir
@@ -53,8 +53,7 @@ def main() -> None:
     if args.cycles:
         cycles_still(run_dir, cache, (width, height), args.samples, args.threads, args.camera)
         return
-    scene = loads_scene(cache.scene_toml)
-    spacing = scene.simulation.particle_spacing
+    spacing = cache.spacing
     picks = np.unique(np.linspace(0, len(cache) - 1, args.frames).round().astype(int))
     frames = [cache[int(i)] for i in picks]
     print(
@@ -64,7 +63,7 @@ def main() -> None:
 
     from coffeesim.export.surface import reconstruct_surface
 
-    objects = run_objects(cache)
+    objects = cache.objects()
     t = time.perf_counter()
     view = SceneView(size=(width, height))
     view.show_objects(objects, spacing)

@@ -17,8 +17,9 @@ import trimesh
 
 from blender_python import bpy_missing
 from coffeesim.cli import main
+from coffeesim.geometry.solids import SceneObject
 from coffeesim.render import cycles
-from coffeesim.sim.cache import FrameWriter, SceneObject
+from coffeesim.runfolder import FrameWriter
 
 SCENE = "[simulation]\nparticle_spacing = 0.004\nfps = 10\n"
 
@@ -96,8 +97,8 @@ def test_absorption_transmits_the_colour_through_its_depth():
 
 
 def test_scattering_follows_the_fractions():
+    from coffeesim.runfolder import Frame
     from coffeesim.scene import loads_scene
-    from coffeesim.sim.cache import Frame
 
     latte = loads_scene((Path(__file__).parents[1] / "examples" / "latte.toml").read_text())
     liquids = latte.liquids()

@@ -14,7 +14,7 @@ from coffeesim.cli import main
 from coffeesim.export import driver as export_driver
 from coffeesim.export import export_run
 from coffeesim.render.cameras import CAMERAS, VIEW_ANGLE, bounds_of, camera_pose, scene_box
-from coffeesim.sim.cache import FrameWriter, open_cache
+from coffeesim.runfolder import FrameWriter, open_cache
 from test_export import box_object, frame_arrays, make_run, snapshot, triangles
 
 pxr = pytest.importorskip(
@@ -198,7 +198,7 @@ def test_failure_part_way_leaves_nothing(tmp_path, monkeypatch):
     import os
 
     from coffeesim.export import usd as usd_module
-    from coffeesim.sim.cache import OutputError
+    from coffeesim.runfolder import OutputError
 
     run = make_run(tmp_path / "run")
     real = usd_module.UsdStageWriter.write_frame
@@ -217,7 +217,7 @@ def test_failure_part_way_leaves_nothing(tmp_path, monkeypatch):
 def test_memory_does_not_grow_with_frames(tmp_path):
     """The layer is saved after every frame: what was written is on disk, not in memory."""
     from coffeesim.export.usd import UsdStageWriter
-    from coffeesim.sim.cache import Frame
+    from coffeesim.runfolder import Frame
 
     writer = UsdStageWriter(tmp_path / "run.usdc", 30.0, range(0, 4), 0.001, {})
     sizes = []

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..runfolder import FrameWriter, OutputError
 from ..scene import Scene, scene_to_toml
 from ..scene.model import is_contained_path
 from ..sph.energy_budget import EnergyBudget, mechanical_energy
@@ -28,7 +29,6 @@ from ..sph.neighbours import zorder_permutation
 from ..sph.solver import StepInfo
 from . import checkpoint
 from .build import Model, build, new_liquid
-from .cache import FrameWriter, OutputError
 from .guards import BlowUpError, Guards, SimulationError
 from .preflight import Estimate
 from .world import scene_objects
@@ -331,6 +331,8 @@ class Simulation:
         else:
             writer = FrameWriter(out, scene_to_toml(self.scene), sim.fps, force=force or resume)
             writer.write_objects(scene_objects(self.scene, self.world))
+        # Also on resume: a run written before run.json said this gains it.
+        writer.describe(self.spacing, self.scene.temperatures() if self.scene.heat_on else None)
         summary = self.summary
         writer.update(particle_count=len(self.state), summary=summary.to_dict())
         frame_dt = 1.0 / sim.fps
