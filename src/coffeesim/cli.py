@@ -461,46 +461,36 @@ def build_parser() -> argparse.ArgumentParser:
 
     render = sub.add_parser("render", help="render a run as an MP4 video, a GIF or PNG stills")
     render.add_argument("run_dir", metavar="DIR", help="run folder (from coffeesim run)")
-    render.add_argument(
-        "--out",
-        help="NAME.mp4, NAME.gif, a folder for PNG stills, or NAME.png (default: DIR/render.mp4)",
-    )
-    render.add_argument(
-        "--frames", metavar="A-B", help="frames A to B inclusive (also N, A- or -B); default: all"
-    )
-    render.add_argument("--camera", choices=CAMERAS, default="three-quarter", help="camera preset")
-    render.add_argument(
-        "--view", choices=VIEWS,
-        help="liquid as particles or its surface (default: particles; surface with cycles)",
+    # The options as a table (flag, argparse keywords): what each takes and says, at a glance.
+    render_options = (
+        ("--out", {"help": "NAME.mp4, NAME.gif, a folder for PNG stills, or NAME.png "
+                           "(default: DIR/render.mp4)"}),
+        ("--frames", {"metavar": "A-B",
+                      "help": "frames A to B inclusive (also N, A- or -B); default: all"}),
+        ("--camera", {"choices": CAMERAS, "default": "three-quarter", "help": "camera preset"}),
+        ("--view", {"choices": VIEWS, "help": "liquid as particles or its surface (default: "
+                                              "particles; surface with cycles)"}),
+        ("--color", {"choices": COLOR_BY, "default": "liquid",
+                     "help": "colour the liquid by its own colour or by its temperature (with "
+                             "a colour bar)"}),
+        ("--temperature-range", {"type": _temperature_range, "metavar": "LO:HI",
+                                 "help": "the colour bar's range in °C with --color temperature "
+                                         "(default: the run's span)"}),
+        ("--size", {"type": _size, "default": (1280, 720), "metavar": "WxH",
+                    "help": "pixels (default 1280x720)"}),
+        ("--fps", {"type": float,
+                   "help": "playback frames per second (default: the run's, real time)"}),
+        ("--engine", {"choices": ("vtk", "cycles"), "default": "vtk",
+                      "help": "vtk (default, fast) or cycles (Blender's path tracer, photoreal; "
+                              'needs pip install "coffeesim[blender]")'}),
+        ("--samples", {"type": int, "metavar": "N",
+                       "help": "with --engine cycles: samples per pixel (default 16, denoised)"}),
+        ("--threads", {"type": int, "default": 0, "metavar": "N",
+                       "help": "with --engine cycles: CPU threads (default 0: every core)"}),
+        ("--quiet", {"action": "store_true", "help": "no progress bar"}),
     )  # fmt: skip
-    render.add_argument(
-        "--color", choices=COLOR_BY, default="liquid",
-        help="colour the liquid by its own colour or by its temperature (with a colour bar)",
-    )  # fmt: skip
-    render.add_argument(
-        "--temperature-range", type=_temperature_range, metavar="LO:HI",
-        help="the colour bar's range in °C with --color temperature (default: the run's span)",
-    )  # fmt: skip
-    render.add_argument(
-        "--size", type=_size, default=(1280, 720), metavar="WxH", help="pixels (default 1280x720)"
-    )
-    render.add_argument(
-        "--fps", type=float, help="playback frames per second (default: the run's, real time)"
-    )
-    render.add_argument(
-        "--engine", choices=("vtk", "cycles"), default="vtk",
-        help="vtk (default, fast) or cycles (Blender's path tracer, photoreal; needs "
-        'pip install "coffeesim[blender]")',
-    )  # fmt: skip
-    render.add_argument(
-        "--samples", type=int, metavar="N",
-        help="with --engine cycles: samples per pixel (default 16, denoised)",
-    )  # fmt: skip
-    render.add_argument(
-        "--threads", type=int, default=0, metavar="N",
-        help="with --engine cycles: CPU threads (default 0: every core)",
-    )  # fmt: skip
-    render.add_argument("--quiet", action="store_true", help="no progress bar")
+    for flag, options in render_options:
+        render.add_argument(flag, **options)
     render.set_defaults(func=cmd_render)
     gui = sub.add_parser("gui", help="open the window: edit a scene, simulate and watch it")
     gui.add_argument("scene", nargs="?", help="scene file (.toml); default: the built-in scene")
