@@ -80,9 +80,12 @@ def main() -> None:
         if not sep or not key:
             raise SystemExit(f"--env wants KEY=VALUE (got {item!r})")
         env[key] = value
+    modes = args.modes.split(",")
+    for mode in modes:
+        if mode not in ("alone", "pair", "busy"):
+            raise SystemExit(f"unknown mode {mode!r} (alone, pair, busy)")
     label = " ".join(args.env) or "(defaults)"
     finish(start(args.scene, 0.05, env), args.limit)  # warm-up: numba's cache
-    modes = args.modes.split(",")
     alone = None
     print(f"{args.scene.name}, {args.duration:g} s simulated, {args.threads} threads, {label}")
     for mode in modes:
@@ -91,7 +94,7 @@ def main() -> None:
         elif mode == "pair":
             children = [start(args.scene, args.duration, env) for _ in range(2)]
             times = [finish(c, args.limit) for c in children]
-        elif mode == "busy":
+        else:  # busy
             busy = subprocess.Popen([sys.executable, "-c", BUSY])
             time.sleep(0.5)
             try:
@@ -99,8 +102,6 @@ def main() -> None:
             finally:
                 busy.kill()
                 busy.wait()
-        else:
-            raise SystemExit(f"unknown mode {mode!r} (alone, pair, busy)")
         if mode == "alone":
             alone = times[0]
         ratio = ""
