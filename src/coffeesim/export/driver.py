@@ -505,14 +505,13 @@ def _open_stage(cache, path: Path, selected: range, spacing: float, objects):
     """The USD stage writer for this export, its objects and cameras written: the cameras
     frame the cup, the tank and where the liquid goes during the whole run, as coffeesim
     render's do."""
-    from ..render.cameras import bounds_of, run_liquid_box, scene_box
+    from ..render.cameras import run_framing
     from .usd import UsdStageWriter
 
     info = {"source": cache.path.resolve(), "fps": cache.fps, "particle_spacing_m": spacing}
     stage = UsdStageWriter(path, cache.fps, selected, spacing, info)
     stage.write_objects(objects)
-    boxes = {o.name: bounds_of(o.vertices) for o in objects}
-    stage.write_cameras(scene_box(boxes, [run_liquid_box(cache)]), boxes)
+    stage.write_cameras(*run_framing(objects, cache))
     return stage
 
 

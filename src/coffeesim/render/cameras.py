@@ -108,6 +108,14 @@ def scene_box(
     return DEFAULT_BOX.copy() if box is None else box
 
 
+def run_framing(objects, cache) -> tuple[np.ndarray, dict[str, np.ndarray | None]]:
+    """How ``coffeesim render`` frames a run: (the box the whole-scene presets frame, each
+    solid's box by name), from the solids ``objects`` (SceneObjects) and where the liquid goes
+    during the whole run in ``cache`` (:func:`run_liquid_box`)."""
+    boxes = {o.name: bounds_of(o.vertices) for o in objects}
+    return scene_box(boxes, [run_liquid_box(cache)]), boxes
+
+
 def camera_pose(name: str, framed: np.ndarray, cup: np.ndarray | None = None) -> CameraPose:
     """Place preset ``name`` of CAMERAS: it looks at the centre of its target (``framed``, the
     box :func:`scene_box` gives, or for "cup" presets the ``cup`` box when there is one) from
@@ -150,6 +158,7 @@ __all__ = [
     "CameraPreset",
     "bounds_of",
     "camera_pose",
+    "run_framing",
     "run_liquid_box",
     "scene_box",
     "union_box",

@@ -475,11 +475,10 @@ def cycles_images(
     across, as the VTK view draws them); ``liquids``: the scene's (Scene.liquids())."""
     from ..export.driver import nearest_mean
     from ..export.surface import reconstruct_surface
-    from .cameras import bounds_of, camera_pose, run_liquid_box, scene_box
+    from .cameras import camera_pose, run_framing
     from .scene_view import PARTICLE_SIZE
 
-    boxes = {o.name: bounds_of(o.vertices) for o in objects}
-    framed = scene_box(boxes, [run_liquid_box(cache)])
+    framed, boxes = run_framing(objects, cache)
     scene = CyclesScene(objects, size, samples=samples, threads=threads)
     try:
         scene.set_camera(camera_pose(camera, framed, boxes.get("cup")))

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..runfolder import OutputError, RunCache, open_cache
+from ..runfolder.layout import SCENE_FILE
 from ..scene import SceneError, loads_scene
 from .cameras import COLOR_BY, FOCUS_SAMPLES, run_liquid_box
 from .scene_view import CAMERAS, VIEWS, ScalarColors, SceneView
@@ -136,7 +137,7 @@ def render_run(
         # The liquids' optical properties (scattering) are the scene's: Cycles reads them from
         # the run's own scene.toml, as the window does to show a replayed run.
         try:
-            liquids = loads_scene(cache.scene_toml, source=str(cache.path / "scene.toml")).liquids()
+            liquids = loads_scene(cache.scene_toml, source=str(cache.path / SCENE_FILE)).liquids()
         except SceneError as exc:
             raise RenderError(str(exc)) from None
         n = DEFAULT_SAMPLES if samples is None else int(samples)
