@@ -81,6 +81,18 @@ def half_full_espresso_cup(spacing: float, duration: float, **simulation) -> str
     )
 
 
+def run_example_frames(name: str, frames: int, run_dir: Path) -> None:
+    """Run examples/<name>.toml into run_dir for its first ``frames`` frame intervals (so
+    frames + 1 frames, the first at t = 0)."""
+    from coffeesim.scene import load_scene
+    from coffeesim.sim.simulation import Simulation
+
+    path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml"
+    scene = load_scene(path)
+    short = scene.simulation.model_copy(update={"duration": frames / scene.simulation.fps})
+    Simulation(scene.model_copy(update={"simulation": short}), base_dir=path.parent).run(run_dir)
+
+
 def frame_bytes(run_dir: Path) -> list[bytes]:
     """The bytes of each frame file a run wrote into run_dir/frames, in frame order."""
     return [p.read_bytes() for p in sorted((run_dir / "frames").glob("*.npz"))]

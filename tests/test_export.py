@@ -530,15 +530,9 @@ def test_cli_interrupt_exit_130(tmp_path, capsys, monkeypatch):
 
 
 def test_export_of_a_real_short_run(tmp_path):
-    from coffeesim.scene import load_scene
-    from coffeesim.sim.simulation import Simulation
+    from scenes import run_example_frames
 
-    path = Path(__file__).resolve().parents[1] / "examples" / "still_espresso.toml"
-    scene = load_scene(path)
-    short = scene.simulation.model_copy(update={"duration": 2.0 / scene.simulation.fps})
-    Simulation(scene.model_copy(update={"simulation": short}), base_dir=path.parent).run(
-        tmp_path / "run"
-    )
+    run_example_frames("still_espresso", 2, tmp_path / "run")
     cache = open_cache(tmp_path / "run")
     result = export_run(tmp_path / "run", None, ["ply", "vtk", "obj"])
     out = tmp_path / "run" / "export"

@@ -280,17 +280,9 @@ def test_a_save_usd_refuses_is_an_os_error(tmp_path):
 def test_stage_of_a_real_short_run(tmp_path):
     """A simulated settling espresso (its cup, machine, table and tank): every particle and
     every solid is on the stage, and the surface holds the particles."""
-    from pathlib import Path
+    from scenes import run_example_frames
 
-    from coffeesim.scene import load_scene
-    from coffeesim.sim.simulation import Simulation
-
-    path = Path(__file__).resolve().parents[1] / "examples" / "still_espresso.toml"
-    scene = load_scene(path)
-    short = scene.simulation.model_copy(update={"duration": 2.0 / scene.simulation.fps})
-    Simulation(scene.model_copy(update={"simulation": short}), base_dir=path.parent).run(
-        tmp_path / "run"
-    )
+    run_example_frames("still_espresso", 2, tmp_path / "run")
     cache = open_cache(tmp_path / "run")
     export_run(tmp_path / "run", None, ["usd"])
     stage = Usd.Stage.Open(str(tmp_path / "run" / "export" / "usd" / "run.usdc"))
